@@ -1,1 +1,5 @@
-fn main(){}
+//! The `intertrack` binary: see `intertrack --help`.
+
+fn main() -> std::process::ExitCode {
+    intertrack::cli::main()
+}

@@ -1,0 +1,221 @@
+//! Scenario files: one TOML file describes a whole experiment.
+//!
+//! ```toml
+//! name = "paper"
+//! [robot]        # d, x0, y0, theta0
+//! [reference]    # kind = "paper" | "circle" | "line" | "figure-eight"
+//! [controller]   # kind = "intermittent" | "continuous", k1, k2, rho, set = "box" | "disc"
+//! [schedule]     # kind = "periodic" | "list" | "random", period, width | widths | width_min/width_max/seed
+//! [simulation]   # t_end, sample_dt, rtol, atol, settle_tol, h_max, max_steps
+//! ```
+//!
+//! Every value is validated with a message that names the key, the value
+//! and the rule. `--set KEY=VALUE` overrides are applied to the parsed
+//! document before validation, so they obey exactly the same rules.
+
+mod schema;
+
+use std::path::{Path, PathBuf};
+
+pub use schema::ALIASES;
+use schema::{FileScenario, KNOWN_KEYS};
+
+use crate::sim::{Problem, SimOptions};
+
+/// The paper's example, shipped as `assets/scenarios/paper.toml`.
+pub const PAPER_TOML: &str = include_str!("../../assets/scenarios/paper.toml");
+
+/// Path of the default scenario, relative to the repository root.
+pub const DEFAULT_SCENARIO: &str = "assets/scenarios/paper.toml";
+
+/// A validated experiment: the problem and the run settings.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Short name.
+    pub name: String,
+    /// What the scenario shows.
+    pub description: String,
+    /// The closed-loop problem.
+    pub problem: Problem,
+    /// Horizon, sampling and tolerances.
+    pub options: SimOptions,
+}
+
+/// Why a scenario could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The TOML is malformed or has keys or types the schema rejects.
+    #[error("{origin}:{line}:{column}: {message}")]
+    Parse {
+        /// File name (or `<built-in>`).
+        origin: String,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// A value breaks a rule of the model.
+    #[error("{origin}: invalid {key} = {value}: {rule}")]
+    Invalid {
+        /// File name (or `<built-in>`).
+        origin: String,
+        /// Dotted key, e.g. `schedule.width`.
+        key: String,
+        /// The offending value as given.
+        value: String,
+        /// The rule it breaks.
+        rule: String,
+    },
+    /// A `--set` argument is not of the form KEY=VALUE or names an unknown key.
+    #[error("--set {arg}: {reason}")]
+    BadSet {
+        /// The argument as given.
+        arg: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+impl Scenario {
+    /// The paper's example (θ(0) = 0, an assumption: the paper gives none).
+    ///
+    /// ```
+    /// let s = intertrack::scenario::Scenario::paper();
+    /// assert_eq!(s.problem.robot.d, 0.2);
+    /// assert_eq!(s.problem.controller.rho, 9.8);
+    /// ```
+    pub fn paper() -> Scenario {
+        match Scenario::from_toml_str(PAPER_TOML, "<built-in paper.toml>", &[]) {
+            Ok(s) => s,
+            // The shipped file is checked by the test suite.
+            Err(e) => panic!("the built-in paper scenario is invalid: {e}"),
+        }
+    }
+
+    /// Loads a scenario file and applies `--set` overrides.
+    pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Scenario::from_toml_str(&text, &path.display().to_string(), sets)
+    }
+
+    /// Parses scenario text (named `origin` in messages) and applies overrides.
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+        sets: &[String],
+    ) -> Result<Scenario, ScenarioError> {
+        let parse_error = |e: toml::de::Error| {
+            let (line, column) = e
+                .span()
+                .map(|span| line_column(text, span.start))
+                .unwrap_or((1, 1));
+            ScenarioError::Parse {
+                origin: origin.to_string(),
+                line,
+                column,
+                message: e.message().trim().to_string(),
+            }
+        };
+        // First pass with spans: syntax, unknown keys and types in the file.
+        let file: FileScenario = toml::from_str(text).map_err(parse_error)?;
+        let file = if sets.is_empty() {
+            file
+        } else {
+            let mut table: toml::Table = toml::from_str(text).map_err(parse_error)?;
+            for arg in sets {
+                apply_set(&mut table, arg)?;
+            }
+            table
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::BadSet {
+                    arg: sets.join(" "),
+                    reason: e.message().trim().to_string(),
+                })?
+        };
+        file.validate(origin)
+    }
+
+    /// Serialises the scenario back to TOML (the same format as the files).
+    pub fn to_toml(&self) -> String {
+        schema::to_toml(self)
+    }
+}
+
+fn line_column(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, column)
+}
+
+/// Applies one `KEY=VALUE` override to a parsed document.
+fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
+    let bad = |reason: String| ScenarioError::BadSet {
+        arg: arg.to_string(),
+        reason,
+    };
+    let Some((key, value)) = arg.split_once('=') else {
+        return Err(bad("expected KEY=VALUE, e.g. --set rho=9.8".into()));
+    };
+    let key = key.trim();
+    let value = value.trim();
+    let dotted = ALIASES
+        .iter()
+        .find(|(alias, _)| *alias == key)
+        .map_or(key, |(_, full)| *full);
+    if !KNOWN_KEYS.contains(&dotted) {
+        let aliases: Vec<&str> = ALIASES.iter().map(|(a, _)| *a).collect();
+        return Err(bad(format!(
+            "unknown key `{key}`; use one of {} or a dotted key such as {}",
+            aliases.join(" "),
+            KNOWN_KEYS.join(" ")
+        )));
+    }
+    if value.is_empty() {
+        return Err(bad(format!("no value given for `{key}`")));
+    }
+    // A TOML value if it parses as one (numbers, booleans, arrays, nan, inf),
+    // otherwise a bare word such as `disc`.
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(value.to_string())),
+        Err(_) => toml::Value::String(value.to_string()),
+    };
+    let Some((section, field)) = dotted.split_once('.') else {
+        table.insert(dotted.to_string(), parsed);
+        return Ok(());
+    };
+    let entry = table
+        .entry(section.to_string())
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    let toml::Value::Table(section_table) = entry else {
+        return Err(bad(format!("`{section}` is not a table in the scenario")));
+    };
+    section_table.insert(field.to_string(), parsed);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_column_counts_from_one() {
+        assert_eq!(line_column("a\nbc\nd", 3), (2, 2));
+        assert_eq!(line_column("abc", 0), (1, 1));
+    }
+}

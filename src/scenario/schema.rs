@@ -1,0 +1,615 @@
+//! The on-disk schema of scenario files and its validation.
+
+use glam::DVec2 as Vec2;
+use serde::Deserialize;
+
+use super::{Scenario, ScenarioError};
+use crate::sim::{
+    Controller, ControllerKind, Pose, Problem, Reference, Robot, Schedule, SimOptions, SwitchingSet,
+};
+
+/// Every key a scenario file may contain, dotted.
+pub const KNOWN_KEYS: &[&str] = &[
+    "name",
+    "description",
+    "robot.d",
+    "robot.x0",
+    "robot.y0",
+    "robot.theta0",
+    "reference.kind",
+    "reference.center",
+    "reference.radius",
+    "reference.rate",
+    "reference.phase",
+    "reference.start",
+    "reference.velocity",
+    "reference.half_width",
+    "reference.height",
+    "controller.kind",
+    "controller.k1",
+    "controller.k2",
+    "controller.rho",
+    "controller.set",
+    "schedule.kind",
+    "schedule.period",
+    "schedule.width",
+    "schedule.widths",
+    "schedule.width_min",
+    "schedule.width_max",
+    "schedule.seed",
+    "simulation.t_end",
+    "simulation.sample_dt",
+    "simulation.rtol",
+    "simulation.atol",
+    "simulation.settle_tol",
+    "simulation.h_max",
+    "simulation.max_steps",
+];
+
+/// Short names accepted by `--set`, and the dotted keys they stand for.
+pub const ALIASES: &[(&str, &str)] = &[
+    ("k1", "controller.k1"),
+    ("k2", "controller.k2"),
+    ("rho", "controller.rho"),
+    ("set", "controller.set"),
+    ("controller", "controller.kind"),
+    ("period", "schedule.period"),
+    ("width", "schedule.width"),
+    ("schedule", "schedule.kind"),
+    ("seed", "schedule.seed"),
+    ("d", "robot.d"),
+    ("x0", "robot.x0"),
+    ("y0", "robot.y0"),
+    ("theta0", "robot.theta0"),
+    ("reference", "reference.kind"),
+    ("t_end", "simulation.t_end"),
+    ("sample_dt", "simulation.sample_dt"),
+];
+
+/// Most samples a run may write (10 million rows).
+pub const MAX_SAMPLES: u64 = 10_000_000;
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+pub(super) struct FileScenario {
+    name: Option<String>,
+    description: Option<String>,
+    robot: FileRobot,
+    reference: FileReference,
+    controller: FileController,
+    schedule: FileSchedule,
+    #[serde(default)]
+    simulation: FileSimulation,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct FileRobot {
+    d: f64,
+    #[serde(default)]
+    x0: f64,
+    #[serde(default)]
+    y0: f64,
+    #[serde(default)]
+    theta0: f64,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct FileReference {
+    kind: String,
+    center: Option<[f64; 2]>,
+    radius: Option<f64>,
+    rate: Option<f64>,
+    phase: Option<f64>,
+    start: Option<[f64; 2]>,
+    velocity: Option<[f64; 2]>,
+    half_width: Option<f64>,
+    height: Option<f64>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct FileController {
+    kind: Option<String>,
+    k1: f64,
+    k2: f64,
+    rho: f64,
+    set: Option<String>,
+}
+
+#[derive(Deserialize, Debug)]
+#[serde(deny_unknown_fields)]
+struct FileSchedule {
+    kind: Option<String>,
+    period: f64,
+    width: Option<f64>,
+    widths: Option<Vec<f64>>,
+    width_min: Option<f64>,
+    width_max: Option<f64>,
+    seed: Option<u64>,
+}
+
+#[derive(Deserialize, Debug, Default)]
+#[serde(deny_unknown_fields)]
+struct FileSimulation {
+    t_end: Option<f64>,
+    sample_dt: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    settle_tol: Option<f64>,
+    h_max: Option<f64>,
+    max_steps: Option<u64>,
+}
+
+/// Collects validation failures for one origin.
+struct Check<'a> {
+    origin: &'a str,
+}
+
+impl Check<'_> {
+    fn fail(
+        &self,
+        key: &str,
+        value: impl std::fmt::Display,
+        rule: impl Into<String>,
+    ) -> ScenarioError {
+        ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            key: key.to_string(),
+            value: value.to_string(),
+            rule: rule.into(),
+        }
+    }
+
+    fn finite(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.fail(key, v, "must be a finite number"))
+        }
+    }
+
+    fn positive(&self, key: &str, v: f64) -> Result<f64, ScenarioError> {
+        self.finite(key, v)?;
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.fail(key, v, "must be > 0"))
+        }
+    }
+
+    fn vec2(&self, key: &str, v: [f64; 2]) -> Result<Vec2, ScenarioError> {
+        for c in v {
+            if !c.is_finite() {
+                return Err(self.fail(key, format!("{v:?}"), "components must be finite numbers"));
+            }
+        }
+        Ok(Vec2::new(v[0], v[1]))
+    }
+
+    fn required<T>(&self, key: &str, v: Option<T>, kind: &str) -> Result<T, ScenarioError> {
+        v.ok_or_else(|| ScenarioError::Invalid {
+            origin: self.origin.to_string(),
+            key: key.to_string(),
+            value: "(missing)".to_string(),
+            rule: format!("required for kind `{kind}`"),
+        })
+    }
+
+    /// Rejects keys given for a kind they do not apply to.
+    fn unused(
+        &self,
+        section: &str,
+        kind: &str,
+        given: &[(&str, bool)],
+    ) -> Result<(), ScenarioError> {
+        match given.iter().find(|(_, present)| *present) {
+            Some((key, _)) => Err(ScenarioError::Invalid {
+                origin: self.origin.to_string(),
+                key: format!("{section}.{key}"),
+                value: "(given)".to_string(),
+                rule: format!("does not apply to {section} kind `{kind}`"),
+            }),
+            None => Ok(()),
+        }
+    }
+}
+
+impl FileScenario {
+    pub(super) fn validate(self, origin: &str) -> Result<Scenario, ScenarioError> {
+        let c = Check { origin };
+
+        // Robot.
+        let r = &self.robot;
+        let d = c.finite("robot.d", r.d)?;
+        if d == 0.0 {
+            return Err(c.fail("robot.d", d, "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)"));
+        }
+        let initial = Pose {
+            m: Vec2::new(c.finite("robot.x0", r.x0)?, c.finite("robot.y0", r.y0)?),
+            theta: c.finite("robot.theta0", r.theta0)?,
+        };
+
+        // Reference.
+        let f = &self.reference;
+        let reference = match f.kind.as_str() {
+            "paper" => {
+                c.unused(
+                    "reference",
+                    "paper",
+                    &[
+                        ("center", f.center.is_some()),
+                        ("radius", f.radius.is_some()),
+                        ("rate", f.rate.is_some()),
+                        ("phase", f.phase.is_some()),
+                        ("start", f.start.is_some()),
+                        ("velocity", f.velocity.is_some()),
+                        ("half_width", f.half_width.is_some()),
+                        ("height", f.height.is_some()),
+                    ],
+                )?;
+                Reference::PaperCircle
+            }
+            "circle" => {
+                c.unused(
+                    "reference",
+                    "circle",
+                    &[
+                        ("start", f.start.is_some()),
+                        ("velocity", f.velocity.is_some()),
+                        ("half_width", f.half_width.is_some()),
+                        ("height", f.height.is_some()),
+                    ],
+                )?;
+                Reference::Circle {
+                    center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
+                    radius: c.positive(
+                        "reference.radius",
+                        c.required("reference.radius", f.radius, "circle")?,
+                    )?,
+                    rate: c.finite("reference.rate", f.rate.unwrap_or(1.0))?,
+                    phase: c.finite("reference.phase", f.phase.unwrap_or(0.0))?,
+                }
+            }
+            "line" => {
+                c.unused(
+                    "reference",
+                    "line",
+                    &[
+                        ("center", f.center.is_some()),
+                        ("radius", f.radius.is_some()),
+                        ("rate", f.rate.is_some()),
+                        ("phase", f.phase.is_some()),
+                        ("half_width", f.half_width.is_some()),
+                        ("height", f.height.is_some()),
+                    ],
+                )?;
+                Reference::Line {
+                    start: c.vec2("reference.start", f.start.unwrap_or([0.0, 0.0]))?,
+                    velocity: c.vec2(
+                        "reference.velocity",
+                        c.required("reference.velocity", f.velocity, "line")?,
+                    )?,
+                }
+            }
+            "figure-eight" => {
+                c.unused(
+                    "reference",
+                    "figure-eight",
+                    &[
+                        ("radius", f.radius.is_some()),
+                        ("start", f.start.is_some()),
+                        ("velocity", f.velocity.is_some()),
+                    ],
+                )?;
+                Reference::FigureEight {
+                    center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
+                    half_width: c.positive(
+                        "reference.half_width",
+                        c.required("reference.half_width", f.half_width, "figure-eight")?,
+                    )?,
+                    height: c.positive(
+                        "reference.height",
+                        c.required("reference.height", f.height, "figure-eight")?,
+                    )?,
+                    rate: c.finite("reference.rate", f.rate.unwrap_or(1.0))?,
+                    phase: c.finite("reference.phase", f.phase.unwrap_or(0.0))?,
+                }
+            }
+            other => {
+                return Err(c.fail(
+                    "reference.kind",
+                    format!("\"{other}\""),
+                    "must be one of \"paper\", \"circle\", \"line\", \"figure-eight\"",
+                ))
+            }
+        };
+
+        // Controller.
+        let k = &self.controller;
+        let kind = match k.kind.as_deref().unwrap_or("intermittent") {
+            "intermittent" => ControllerKind::Intermittent,
+            "continuous" => ControllerKind::Continuous,
+            other => {
+                return Err(c.fail(
+                    "controller.kind",
+                    format!("\"{other}\""),
+                    "must be \"intermittent\" (the paper's law) or \"continuous\" (baseline)",
+                ))
+            }
+        };
+        let set = match k.set.as_deref().unwrap_or("box") {
+            "box" => SwitchingSet::Box,
+            "disc" => SwitchingSet::Disc,
+            other => {
+                return Err(c.fail(
+                    "controller.set",
+                    format!("\"{other}\""),
+                    "must be \"box\" (the paper's Ωρ) or \"disc\" (|ẽ| ≤ 1/ρ)",
+                ))
+            }
+        };
+        let controller = Controller {
+            kind,
+            k1: c.positive("controller.k1", k.k1)?,
+            k2: c.positive("controller.k2", k.k2)?,
+            rho: c.positive("controller.rho", k.rho)?,
+            set,
+        };
+
+        // Schedule.
+        let s = &self.schedule;
+        let period = c.positive("schedule.period", s.period)?;
+        let in_period = |key: &str, w: f64| -> Result<f64, ScenarioError> {
+            c.finite(key, w)?;
+            if w > 0.0 && w < period {
+                Ok(w)
+            } else {
+                Err(c.fail(
+                    key,
+                    w,
+                    format!("must satisfy 0 < width < period (= {period})"),
+                ))
+            }
+        };
+        let schedule = match s.kind.as_deref().unwrap_or("periodic") {
+            "periodic" => {
+                c.unused(
+                    "schedule",
+                    "periodic",
+                    &[
+                        ("widths", s.widths.is_some()),
+                        ("width_min", s.width_min.is_some()),
+                        ("width_max", s.width_max.is_some()),
+                        ("seed", s.seed.is_some()),
+                    ],
+                )?;
+                Schedule::Periodic {
+                    period,
+                    width: in_period(
+                        "schedule.width",
+                        c.required("schedule.width", s.width, "periodic")?,
+                    )?,
+                }
+            }
+            "list" => {
+                c.unused(
+                    "schedule",
+                    "list",
+                    &[
+                        ("width", s.width.is_some()),
+                        ("width_min", s.width_min.is_some()),
+                        ("width_max", s.width_max.is_some()),
+                        ("seed", s.seed.is_some()),
+                    ],
+                )?;
+                let widths = c.required("schedule.widths", s.widths.clone(), "list")?;
+                if widths.is_empty() {
+                    return Err(c.fail("schedule.widths", "[]", "must list at least one width"));
+                }
+                for (i, &w) in widths.iter().enumerate() {
+                    in_period(&format!("schedule.widths[{i}]"), w)?;
+                }
+                Schedule::List { period, widths }
+            }
+            "random" => {
+                c.unused(
+                    "schedule",
+                    "random",
+                    &[("width", s.width.is_some()), ("widths", s.widths.is_some())],
+                )?;
+                let min = in_period(
+                    "schedule.width_min",
+                    c.required("schedule.width_min", s.width_min, "random")?,
+                )?;
+                let max = in_period(
+                    "schedule.width_max",
+                    c.required("schedule.width_max", s.width_max, "random")?,
+                )?;
+                if min > max {
+                    return Err(c.fail(
+                        "schedule.width_max",
+                        max,
+                        format!("must be ≥ schedule.width_min (= {min})"),
+                    ));
+                }
+                Schedule::Random {
+                    period,
+                    min,
+                    max,
+                    seed: s.seed.unwrap_or(0),
+                }
+            }
+            other => {
+                return Err(c.fail(
+                    "schedule.kind",
+                    format!("\"{other}\""),
+                    "must be one of \"periodic\", \"list\", \"random\"",
+                ))
+            }
+        };
+
+        // Simulation settings.
+        let defaults = SimOptions::default();
+        let m = &self.simulation;
+        let t_end = c.positive("simulation.t_end", m.t_end.unwrap_or(defaults.t_end))?;
+        if t_end > 1e6 {
+            return Err(c.fail("simulation.t_end", t_end, "must be ≤ 1e6 s"));
+        }
+        let sample_dt = c.positive(
+            "simulation.sample_dt",
+            m.sample_dt.unwrap_or(defaults.sample_dt),
+        )?;
+        let rtol = c.positive("simulation.rtol", m.rtol.unwrap_or(defaults.rtol))?;
+        if !(1e-14..=1e-2).contains(&rtol) {
+            return Err(c.fail("simulation.rtol", rtol, "must be in [1e-14, 1e-2]"));
+        }
+        let atol = c.positive("simulation.atol", m.atol.unwrap_or(defaults.atol))?;
+        let settle_tol = c.positive(
+            "simulation.settle_tol",
+            m.settle_tol.unwrap_or(defaults.settle_tol),
+        )?;
+        let h_max = c.positive("simulation.h_max", m.h_max.unwrap_or(defaults.h_max))?;
+        let max_steps = m.max_steps.unwrap_or(defaults.max_steps);
+        if max_steps == 0 {
+            return Err(c.fail("simulation.max_steps", 0, "must be ≥ 1"));
+        }
+        let options = SimOptions {
+            t_end,
+            sample_dt,
+            rtol,
+            atol,
+            settle_tol,
+            h_max,
+            max_steps,
+        };
+        let n = (t_end / sample_dt + 1e-9).floor() + 1.0;
+        if n > MAX_SAMPLES as f64 {
+            return Err(c.fail(
+                "simulation.sample_dt",
+                sample_dt,
+                format!(
+                    "gives {n:.0} samples over t_end = {t_end} s; at most {MAX_SAMPLES} are allowed"
+                ),
+            ));
+        }
+
+        Ok(Scenario {
+            name: self.name.unwrap_or_else(|| "unnamed".to_string()),
+            description: self.description.unwrap_or_default(),
+            problem: Problem {
+                robot: Robot { d, initial },
+                reference,
+                controller,
+                schedule,
+            },
+            options,
+        })
+    }
+}
+
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// Writes a scenario in the file format.
+pub(super) fn to_toml(s: &Scenario) -> String {
+    use std::fmt::Write;
+    let p = &s.problem;
+    let mut out = String::new();
+    let _ = writeln!(out, "name = {}", toml_string(&s.name));
+    if !s.description.is_empty() {
+        let _ = writeln!(out, "description = {}", toml_string(&s.description));
+    }
+    let r = &p.robot;
+    let _ = writeln!(
+        out,
+        "\n[robot]\nd = {:?}\nx0 = {:?}\ny0 = {:?}\ntheta0 = {:?}",
+        r.d, r.initial.m.x, r.initial.m.y, r.initial.theta
+    );
+    out.push_str("\n[reference]\n");
+    match &p.reference {
+        Reference::PaperCircle => out.push_str("kind = \"paper\"\n"),
+        Reference::Circle {
+            center,
+            radius,
+            rate,
+            phase,
+        } => {
+            let _ = writeln!(
+                out,
+                "kind = \"circle\"\ncenter = [{:?}, {:?}]\nradius = {radius:?}\nrate = {rate:?}\nphase = {phase:?}",
+                center.x, center.y
+            );
+        }
+        Reference::Line { start, velocity } => {
+            let _ = writeln!(
+                out,
+                "kind = \"line\"\nstart = [{:?}, {:?}]\nvelocity = [{:?}, {:?}]",
+                start.x, start.y, velocity.x, velocity.y
+            );
+        }
+        Reference::FigureEight {
+            center,
+            half_width,
+            height,
+            rate,
+            phase,
+        } => {
+            let _ = writeln!(
+                out,
+                "kind = \"figure-eight\"\ncenter = [{:?}, {:?}]\nhalf_width = {half_width:?}\nheight = {height:?}\nrate = {rate:?}\nphase = {phase:?}",
+                center.x, center.y
+            );
+        }
+    }
+    let c = &p.controller;
+    let kind = match c.kind {
+        ControllerKind::Intermittent => "intermittent",
+        ControllerKind::Continuous => "continuous",
+    };
+    let _ = writeln!(
+        out,
+        "\n[controller]\nkind = \"{kind}\"\nk1 = {:?}\nk2 = {:?}\nrho = {:?}\nset = \"{}\"",
+        c.k1,
+        c.k2,
+        c.rho,
+        c.set.as_str()
+    );
+    out.push_str("\n[schedule]\n");
+    match &p.schedule {
+        Schedule::Periodic { period, width } => {
+            let _ = writeln!(
+                out,
+                "kind = \"periodic\"\nperiod = {period:?}\nwidth = {width:?}"
+            );
+        }
+        Schedule::List { period, widths } => {
+            let list: Vec<String> = widths.iter().map(|w| format!("{w:?}")).collect();
+            let _ = writeln!(
+                out,
+                "kind = \"list\"\nperiod = {period:?}\nwidths = [{}]",
+                list.join(", ")
+            );
+        }
+        Schedule::Random {
+            period,
+            min,
+            max,
+            seed,
+        } => {
+            let _ = writeln!(
+                out,
+                "kind = \"random\"\nperiod = {period:?}\nwidth_min = {min:?}\nwidth_max = {max:?}\nseed = {seed}"
+            );
+        }
+    }
+    let o = &s.options;
+    let _ = writeln!(
+        out,
+        "\n[simulation]\nt_end = {:?}\nsample_dt = {:?}\nrtol = {:?}\natol = {:?}\nsettle_tol = {:?}\nh_max = {:?}\nmax_steps = {}",
+        o.t_end, o.sample_dt, o.rtol, o.atol, o.settle_tol, o.h_max, o.max_steps
+    );
+    out
+}

@@ -1,0 +1,32 @@
+//! The simulation core: the paper's closed loop as an exact hybrid system.
+//!
+//! This module knows nothing of rendering, windows or files: it takes a
+//! [`Problem`] and [`SimOptions`] and returns a [`Run`]. Layers above it
+//! (scenario I/O, renderer, UI, CLI) depend on it, never the other way round.
+//!
+//! - [`model`]: unicycle (2.1), point N, errors (2.4), laws (3.1)–(3.2).
+//! - [`reference`]: reference trajectories with exact derivatives and v_max.
+//! - [`schedule`]: periodic, listed and random widths Δ_k.
+//! - [`solver`]: Dormand–Prince 5(4) steps with dense output.
+//! - [`hybrid`]: the event-exact integrator (switching instants, boundary
+//!   crossings, Filippov sliding) and the metrics.
+//! - [`theorem`]: condition (3.3) as printed and as the proof needs it.
+
+pub mod hybrid;
+pub mod model;
+pub mod reference;
+pub mod schedule;
+pub mod solver;
+pub mod theorem;
+
+pub use hybrid::{
+    simulate, Metrics, PeriodContraction, Run, Sample, SimError, SimOptions, SolverStats,
+    Transition,
+};
+pub use model::{
+    error_rate, Controller, ControllerKind, Input, Kinematics, Mode, Pose, Problem, Robot,
+    SwitchingSet,
+};
+pub use reference::Reference;
+pub use schedule::Schedule;
+pub use theorem::TheoremCheck;

@@ -1,0 +1,221 @@
+//! The paper's model: the unicycle (2.1), the tracked point N, the body-frame
+//! errors (2.4) and the control laws (3.1)–(3.2).
+
+use glam::DVec2 as Vec2;
+
+use super::reference::Reference;
+use super::schedule::Schedule;
+
+/// Pose of the robot: the axle centre M and the heading θ (unwrapped, rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose {
+    /// Axle centre M in the world frame (m).
+    pub m: Vec2,
+    /// Heading θ (rad), continuous: never folded into (−π, π].
+    pub theta: f64,
+}
+
+/// The robot: the offset `d` of N ahead of M and the initial pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    /// Distance d ≠ 0 of N ahead of M along the body x axis (negative: behind).
+    pub d: f64,
+    /// Initial pose M(0), θ(0).
+    pub initial: Pose,
+}
+
+/// Which law is applied where.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ControllerKind {
+    /// The paper's scheme: (3.1) inside the switching set, (3.2) outside.
+    Intermittent,
+    /// Baseline: (3.1) everywhere, for comparison.
+    Continuous,
+}
+
+/// The set whose membership selects between (3.1) and (3.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwitchingSet {
+    /// The paper's Ω_ρ = {ρ|ẽx| ≤ 1, ρ|ẽy| ≤ 1}.
+    Box,
+    /// The disc |ẽ| ≤ 1/ρ inscribed in the box: the sublevel set
+    /// V ≤ 1/(2ρ²) that the proof of Theorem 1 actually reaches, and which
+    /// (3.1) keeps invariant.
+    Disc,
+}
+
+/// Controller gains, ρ and the structure of the law.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Controller {
+    /// Intermittent (paper) or continuous (baseline).
+    pub kind: ControllerKind,
+    /// k1 > 0, the gain on ẽx.
+    pub k1: f64,
+    /// k2 > 0, the gain on ẽy.
+    pub k2: f64,
+    /// ρ > 0: the switching set has half-side (or radius) 1/ρ.
+    pub rho: f64,
+    /// Box (paper) or disc.
+    pub set: SwitchingSet,
+}
+
+/// A complete closed-loop problem: robot, reference, controller and schedule.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// The robot and its initial pose.
+    pub robot: Robot,
+    /// The reference trajectory of P.
+    pub reference: Reference,
+    /// The control law.
+    pub controller: Controller,
+    /// The intermittent schedule (ignored by the continuous baseline).
+    pub schedule: Schedule,
+}
+
+/// The control mode, as written to the `mode` column.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// Error in the switching set: continuous law (3.1). For the continuous
+    /// baseline, (3.1) with the error in the set.
+    Inside,
+    /// Outside the set, control interval [kT, kT+Δ_k): gains k/Δ_k. For the
+    /// continuous baseline, (3.1) with the error outside the set.
+    On,
+    /// Outside the set, rest interval [kT+Δ_k, (k+1)T): v = ω = 0.
+    Off,
+    /// On the boundary of the box, sliding along a face (Filippov solution).
+    Sliding,
+}
+
+impl Mode {
+    /// All modes, in display order.
+    pub const ALL: [Mode; 4] = [Mode::Inside, Mode::On, Mode::Off, Mode::Sliding];
+
+    /// The CSV name: `inside`, `on`, `off` or `sliding`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Mode::Inside => "inside",
+            Mode::On => "on",
+            Mode::Off => "off",
+            Mode::Sliding => "sliding",
+        }
+    }
+
+    /// Index into [`Mode::ALL`].
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// Kinematic quantities at one instant, derived from the pose and P(t).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Kinematics {
+    /// Unit heading i_M = (cos θ, sin θ).
+    pub heading: Vec2,
+    /// The tracked point N = M + d·i_M.
+    pub n: Vec2,
+    /// The reference point P(t).
+    pub p: Vec2,
+    /// Body-frame error ẽ = R(θ)ᵀ (P − N): (ẽx, ẽy).
+    pub e: Vec2,
+    /// Feed-forward h = R(θ)ᵀ Ṗ: (h1, h2).
+    pub h: Vec2,
+}
+
+impl Kinematics {
+    /// Evaluates N, P, ẽ and h for pose (m, θ) at time t.
+    pub fn new(reference: &Reference, d: f64, t: f64, m: Vec2, theta: f64) -> Self {
+        let (sin, cos) = theta.sin_cos();
+        let heading = Vec2::new(cos, sin);
+        let n = m + heading * d;
+        let p = reference.position(t);
+        let p_dot = reference.velocity(t);
+        // body_from_world rotates by −θ.
+        let body_from_world = |w: Vec2| Vec2::new(cos * w.x + sin * w.y, -sin * w.x + cos * w.y);
+        Kinematics {
+            heading,
+            n,
+            p,
+            e: body_from_world(p - n),
+            h: body_from_world(p_dot),
+        }
+    }
+
+    /// V = ½ |ẽ|².
+    pub fn lyapunov(&self) -> f64 {
+        0.5 * self.e.length_squared()
+    }
+}
+
+/// An input (v, ω).
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Input {
+    /// Forward speed v (m/s).
+    pub v: f64,
+    /// Angular rate ω (rad/s).
+    pub omega: f64,
+}
+
+impl Input {
+    /// The zero input of the rest intervals.
+    pub const ZERO: Input = Input { v: 0.0, omega: 0.0 };
+
+    /// The paper's law with gains (a, b): v = a ẽx + h1, ω = b ẽy sign(d) + h2/d.
+    /// (3.1) is `gain_law(k1, k2, ..)`, the active part of (3.2) is
+    /// `gain_law(k1/Δ_k, k2/Δ_k, ..)`.
+    pub fn gain_law(a: f64, b: f64, d: f64, kin: &Kinematics) -> Input {
+        Input {
+            v: a * kin.e.x + kin.h.x,
+            omega: b * kin.e.y * d.signum() + kin.h.y / d,
+        }
+    }
+
+    /// Convex combination α·self + (1 − α)·other.
+    pub fn blend(self, other: Input, alpha: f64) -> Input {
+        Input {
+            v: alpha * self.v + (1.0 - alpha) * other.v,
+            omega: alpha * self.omega + (1.0 - alpha) * other.omega,
+        }
+    }
+}
+
+/// The error dynamics (2.4): ė for input u at the given kinematics.
+pub fn error_rate(d: f64, kin: &Kinematics, u: Input) -> Vec2 {
+    Vec2::new(
+        -u.v + u.omega * kin.e.y + kin.h.x,
+        -(d + kin.e.x) * u.omega + kin.h.y,
+    )
+}
+
+impl SwitchingSet {
+    /// The signed membership function g = ρ·‖ẽ‖ − 1 (∞-norm for the box,
+    /// 2-norm for the disc): g ≤ 0 exactly when ẽ is in the set.
+    pub fn g(self, rho: f64, e: Vec2) -> f64 {
+        match self {
+            SwitchingSet::Box => rho * e.x.abs().max(e.y.abs()) - 1.0,
+            SwitchingSet::Disc => rho * e.length() - 1.0,
+        }
+    }
+
+    /// The name used in scenario files: `box` or `disc`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SwitchingSet::Box => "box",
+            SwitchingSet::Disc => "disc",
+        }
+    }
+}
+
+impl Problem {
+    /// The initial body-frame error ẽ(0).
+    pub fn initial_error(&self) -> Vec2 {
+        let pose = self.robot.initial;
+        Kinematics::new(&self.reference, self.robot.d, 0.0, pose.m, pose.theta).e
+    }
+}

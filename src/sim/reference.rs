@@ -1,0 +1,231 @@
+//! Reference trajectories P(t) with exact first derivatives.
+//!
+//! Every trajectory knows its position and velocity in closed form, and the
+//! bound `v_max` of the paper's assumption (§2.1): `|ẋ_P| ≤ v_max` and
+//! `|ẏ_P| ≤ v_max` for all t, computed exactly from the parameters.
+
+use glam::DVec2 as Vec2;
+
+/// A reference trajectory for the tracked point P.
+///
+/// ```
+/// use intertrack::sim::Reference;
+/// let p = Reference::PaperCircle;
+/// assert_eq!(p.position(0.0).x, 0.0);
+/// assert!((p.v_max() - 0.1).abs() < 1e-15);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub enum Reference {
+    /// The paper's example, P(t) = (0.1 − 0.1 cos t, 0.1 sin t), evaluated by
+    /// exactly that formula.
+    PaperCircle,
+    /// A circle: P(t) = c + r (cos(ωt + φ), sin(ωt + φ)).
+    Circle {
+        /// Centre c (m).
+        center: Vec2,
+        /// Radius r (m), > 0.
+        radius: f64,
+        /// Angular rate ω (rad/s); its sign sets the direction.
+        rate: f64,
+        /// Phase φ (rad) at t = 0.
+        phase: f64,
+    },
+    /// A straight line at constant velocity: P(t) = p0 + v t.
+    Line {
+        /// Position at t = 0 (m).
+        start: Vec2,
+        /// Constant velocity (m/s); zero gives a fixed target.
+        velocity: Vec2,
+    },
+    /// A figure-eight (lemniscate of Gerono), s = ωt + φ:
+    /// P(t) = c + (a sin s, (b/2) sin 2s).
+    FigureEight {
+        /// Centre c (m).
+        center: Vec2,
+        /// Half-width a (m), > 0.
+        half_width: f64,
+        /// Height scale b (m), > 0: the lobes reach y = c.y ± b/2.
+        height: f64,
+        /// Rate ω (rad/s).
+        rate: f64,
+        /// Phase φ (rad).
+        phase: f64,
+    },
+}
+
+impl Reference {
+    /// Position of P at time `t`.
+    pub fn position(&self, t: f64) -> Vec2 {
+        match *self {
+            Reference::PaperCircle => Vec2::new(0.1 - 0.1 * t.cos(), 0.1 * t.sin()),
+            Reference::Circle {
+                center,
+                radius,
+                rate,
+                phase,
+            } => {
+                let (s, c) = (rate * t + phase).sin_cos();
+                center + Vec2::new(c, s) * radius
+            }
+            Reference::Line { start, velocity } => start + velocity * t,
+            Reference::FigureEight {
+                center,
+                half_width,
+                height,
+                rate,
+                phase,
+            } => {
+                let s = rate * t + phase;
+                center + Vec2::new(half_width * s.sin(), 0.5 * height * (2.0 * s).sin())
+            }
+        }
+    }
+
+    /// Velocity (ẋ_P, ẏ_P) at time `t`, the exact derivative of [`Self::position`].
+    pub fn velocity(&self, t: f64) -> Vec2 {
+        match *self {
+            Reference::PaperCircle => Vec2::new(0.1 * t.sin(), 0.1 * t.cos()),
+            Reference::Circle {
+                radius,
+                rate,
+                phase,
+                ..
+            } => {
+                let (s, c) = (rate * t + phase).sin_cos();
+                Vec2::new(-s, c) * (radius * rate)
+            }
+            Reference::Line { velocity, .. } => velocity,
+            Reference::FigureEight {
+                half_width,
+                height,
+                rate,
+                phase,
+                ..
+            } => {
+                let s = rate * t + phase;
+                Vec2::new(half_width * rate * s.cos(), height * rate * (2.0 * s).cos())
+            }
+        }
+    }
+
+    /// The bound v_max = sup_t max(|ẋ_P(t)|, |ẏ_P(t)|) of the paper's assumption.
+    ///
+    /// Exact for every kind: the suprema are attained (or approached) by the
+    /// sine and cosine factors reaching ±1.
+    pub fn v_max(&self) -> f64 {
+        match *self {
+            Reference::PaperCircle => 0.1,
+            Reference::Circle { radius, rate, .. } => (radius * rate).abs(),
+            Reference::Line { velocity, .. } => velocity.x.abs().max(velocity.y.abs()),
+            Reference::FigureEight {
+                half_width,
+                height,
+                rate,
+                ..
+            } => half_width.max(height).abs() * rate.abs(),
+        }
+    }
+
+    /// The period of the motion in seconds, if it is periodic (`None` for a line).
+    pub fn period(&self) -> Option<f64> {
+        match *self {
+            Reference::PaperCircle => Some(std::f64::consts::TAU),
+            Reference::Circle { rate, .. } | Reference::FigureEight { rate, .. } => {
+                (rate != 0.0).then(|| std::f64::consts::TAU / rate.abs())
+            }
+            Reference::Line { .. } => None,
+        }
+    }
+
+    /// Samples the curve for drawing: `n` points over `[t0, t1]`, or over one
+    /// full period when the motion is periodic and shorter than the span.
+    pub fn path(&self, t0: f64, t1: f64, n: usize) -> Vec<Vec2> {
+        let span = match self.period() {
+            Some(p) => (t1 - t0).min(p),
+            None => t1 - t0,
+        };
+        let n = n.max(2);
+        (0..n)
+            .map(|i| self.position(t0 + span * i as f64 / (n - 1) as f64))
+            .collect()
+    }
+
+    /// A short, human-readable name of the kind.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Reference::PaperCircle => "paper",
+            Reference::Circle { .. } => "circle",
+            Reference::Line { .. } => "line",
+            Reference::FigureEight { .. } => "figure-eight",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn all() -> Vec<Reference> {
+        vec![
+            Reference::PaperCircle,
+            Reference::Circle {
+                center: Vec2::new(0.3, -0.2),
+                radius: 0.5,
+                rate: -0.7,
+                phase: 0.4,
+            },
+            Reference::Line {
+                start: Vec2::new(1.0, 2.0),
+                velocity: Vec2::new(0.05, -0.08),
+            },
+            Reference::FigureEight {
+                center: Vec2::new(0.0, 0.1),
+                half_width: 0.6,
+                height: 0.8,
+                rate: 0.5,
+                phase: 0.3,
+            },
+        ]
+    }
+
+    #[test]
+    fn velocity_is_the_derivative_of_position() {
+        for r in all() {
+            for i in 0..50 {
+                let t = 0.37 * i as f64;
+                let h = 1e-5;
+                let fd = (r.position(t + h) - r.position(t - h)) * (0.5 / h);
+                let v = r.velocity(t);
+                assert!((fd - v).length() < 1e-9, "{r:?} at t={t}: {fd:?} vs {v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn v_max_bounds_and_is_attained() {
+        for r in all() {
+            let mut seen: f64 = 0.0;
+            for i in 0..200_000 {
+                let v = r.velocity(i as f64 * 1e-4 * r.period().unwrap_or(1.0));
+                seen = seen.max(v.x.abs()).max(v.y.abs());
+            }
+            assert!(seen <= r.v_max() * (1.0 + 1e-12), "{r:?}");
+            assert!(seen >= r.v_max() * (1.0 - 1e-6), "{r:?}: {seen}");
+        }
+    }
+
+    #[test]
+    fn paper_circle_matches_general_circle() {
+        let general = Reference::Circle {
+            center: Vec2::new(0.1, 0.0),
+            radius: 0.1,
+            rate: -1.0,
+            phase: std::f64::consts::PI,
+        };
+        for i in 0..100 {
+            let t = 0.21 * i as f64;
+            let d = Reference::PaperCircle.position(t) - general.position(t);
+            assert!(d.length() < 1e-15);
+        }
+    }
+}

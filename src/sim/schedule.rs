@@ -1,0 +1,168 @@
+//! Intermittent schedules: the period T and the control widths Δ_k.
+//!
+//! The paper's law (3.2) applies the gains on `[kT, kT + Δ_k)` and no input on
+//! `[kT + Δ_k, (k+1)T)`. The period T is fixed; the widths may vary from
+//! period to period ("aperiodic" intermittent control).
+
+/// How the control widths Δ_k are chosen.
+///
+/// ```
+/// use intertrack::sim::Schedule;
+/// let s = Schedule::Periodic { period: 0.1, width: 0.07 };
+/// assert_eq!(s.width(5), 0.07);
+/// assert_eq!(s.on_end(2), 2.0 * 0.1 + 0.07);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub enum Schedule {
+    /// Δ_k = Δ for every k.
+    Periodic {
+        /// T (s).
+        period: f64,
+        /// Δ (s), in (0, T).
+        width: f64,
+    },
+    /// Δ_k = widths[k mod len]: an explicit, repeating list.
+    List {
+        /// T (s).
+        period: f64,
+        /// The widths (s), each in (0, T); not empty.
+        widths: Vec<f64>,
+    },
+    /// Δ_k drawn uniformly in [min, max] from a seeded counter-based
+    /// generator: the same seed gives the same widths, and Δ_k can be
+    /// evaluated for any k without drawing the ones before it.
+    Random {
+        /// T (s).
+        period: f64,
+        /// Smallest width (s), > 0.
+        min: f64,
+        /// Largest width (s), < T.
+        max: f64,
+        /// Seed of the generator.
+        seed: u64,
+    },
+}
+
+/// SplitMix64: a tiny, well-mixed counter-based generator (Steele et al. 2014).
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl Schedule {
+    /// The period T.
+    pub fn period(&self) -> f64 {
+        match *self {
+            Schedule::Periodic { period, .. }
+            | Schedule::List { period, .. }
+            | Schedule::Random { period, .. } => period,
+        }
+    }
+
+    /// The width Δ_k of the k-th control interval.
+    pub fn width(&self, k: u64) -> f64 {
+        match self {
+            Schedule::Periodic { width, .. } => *width,
+            Schedule::List { widths, .. } => widths[(k % widths.len() as u64) as usize],
+            Schedule::Random { min, max, seed, .. } => {
+                let bits = splitmix64(seed ^ splitmix64(k));
+                // 53 random bits → uniform in [0, 1].
+                let u = (bits >> 11) as f64 / ((1u64 << 53) - 1) as f64;
+                min + (max - min) * u
+            }
+        }
+    }
+
+    /// The start kT of period k, computed without accumulation.
+    pub fn period_start(&self, k: u64) -> f64 {
+        k as f64 * self.period()
+    }
+
+    /// The end kT + Δ_k of the k-th control interval.
+    pub fn on_end(&self, k: u64) -> f64 {
+        self.period_start(k) + self.width(k)
+    }
+
+    /// The period index k and whether the control is on, at time `t ≥ 0`
+    /// (right-continuous: at t = kT the control is on, at t = kT + Δ_k off).
+    pub fn phase_at(&self, t: f64) -> (u64, bool) {
+        let period = self.period();
+        let mut k = (t / period).floor().max(0.0) as u64;
+        // Correct for rounding in the division so that kT ≤ t < (k+1)T holds
+        // with the same products used everywhere else.
+        while k > 0 && self.period_start(k) > t {
+            k -= 1;
+        }
+        while self.period_start(k + 1) <= t {
+            k += 1;
+        }
+        (k, t < self.on_end(k))
+    }
+
+    /// The largest and smallest widths the schedule can produce.
+    pub fn width_range(&self) -> (f64, f64) {
+        match self {
+            Schedule::Periodic { width, .. } => (*width, *width),
+            Schedule::List { widths, .. } => widths
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &w| {
+                    (lo.min(w), hi.max(w))
+                }),
+            Schedule::Random { min, max, .. } => (*min, *max),
+        }
+    }
+
+    /// A short name of the kind: `periodic`, `list` or `random`.
+    pub fn kind_name(&self) -> &'static str {
+        match self {
+            Schedule::Periodic { .. } => "periodic",
+            Schedule::List { .. } => "list",
+            Schedule::Random { .. } => "random",
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random_widths_are_seeded_in_range_and_vary() {
+        let s = Schedule::Random {
+            period: 0.1,
+            min: 0.02,
+            max: 0.09,
+            seed: 7,
+        };
+        let a: Vec<f64> = (0..1000).map(|k| s.width(k)).collect();
+        let b: Vec<f64> = (0..1000).map(|k| s.width(k)).collect();
+        assert_eq!(a, b);
+        assert!(a.iter().all(|&w| (0.02..=0.09).contains(&w)));
+        let mean = a.iter().sum::<f64>() / a.len() as f64;
+        assert!((mean - 0.055).abs() < 0.003, "mean {mean}");
+        let other = Schedule::Random {
+            period: 0.1,
+            min: 0.02,
+            max: 0.09,
+            seed: 8,
+        };
+        assert_ne!(a[0], other.width(0));
+    }
+
+    #[test]
+    fn phase_is_right_continuous_at_switching_instants() {
+        let s = Schedule::List {
+            period: 0.1,
+            widths: vec![0.07, 0.03],
+        };
+        assert_eq!(s.phase_at(0.0), (0, true));
+        assert_eq!(s.phase_at(s.on_end(0)), (0, false));
+        assert_eq!(s.phase_at(s.period_start(1)), (1, true));
+        assert_eq!(s.phase_at(s.on_end(1)), (1, false));
+        assert_eq!(s.phase_at(s.period_start(37)), (37, true));
+        let just_before = s.period_start(37) - 1e-12;
+        assert_eq!(s.phase_at(just_before), (36, false));
+    }
+}

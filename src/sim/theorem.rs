@@ -1,0 +1,104 @@
+//! Theorem 1 of the paper, read critically.
+//!
+//! Condition (3.3) as printed is `2ρ v_max T < k1 ∨ |d| k2` with ∨ = max.
+//! The proof's step (3.4) bounds `−k1' ẽx² − |d| k2' ẽy²` by
+//! `−2 (k1 ∨ |d|k2) V / Δ_k`, which holds only with the *minimum*: the
+//! decay rate is `−k1 ẽx² − |d| k2 ẽy² ≤ −2 min(k1, |d|k2) V`. With the
+//! minimum, the rest of the proof goes through:
+//! `V((k+1)T) ≤ e^{−2 min(k1,|d|k2) + 4 ρ v_max (T − Δ_k)} V(kT) ≤ e^{−σ} V(kT)`
+//! for every period spent wholly outside the switching set, with
+//! `σ = 2 min(k1, |d|k2) − 4 ρ v_max T`.
+
+use super::model::{Problem, SwitchingSet};
+
+/// The two readings of condition (3.3) and what follows from them.
+///
+/// ```
+/// use intertrack::scenario::Scenario;
+/// use intertrack::sim::TheoremCheck;
+/// let scenario = Scenario::paper();
+/// let check = TheoremCheck::evaluate(&scenario.problem);
+/// assert!(check.printed_holds && check.proof_holds);
+/// assert!((check.sigma_proof - 0.008).abs() < 1e-12);
+/// ```
+#[derive(Clone, Debug, PartialEq)]
+pub struct TheoremCheck {
+    /// v_max of the reference (the paper's assumption in §2.1).
+    pub v_max: f64,
+    /// Left-hand side 2 ρ v_max T.
+    pub lhs: f64,
+    /// k1 ∨ |d| k2 (max), the right-hand side as printed.
+    pub rhs_printed: f64,
+    /// min(k1, |d| k2), the right-hand side the proof needs.
+    pub rhs_proof: f64,
+    /// (3.3) as printed holds.
+    pub printed_holds: bool,
+    /// The corrected condition 2 ρ v_max T < min(k1, |d| k2) holds.
+    pub proof_holds: bool,
+    /// rhs_printed − lhs.
+    pub margin_printed: f64,
+    /// rhs_proof − lhs.
+    pub margin_proof: f64,
+    /// σ from the printed reading: 2 (k1 ∨ |d|k2) − 4 ρ v_max T.
+    pub sigma_printed: f64,
+    /// σ the proof actually delivers: 2 min(k1, |d|k2) − 4 ρ v_max T.
+    pub sigma_proof: f64,
+    /// Plain-language warnings (the readings disagree, the box is not
+    /// invariant under (3.1), …).
+    pub warnings: Vec<String>,
+}
+
+impl TheoremCheck {
+    /// Evaluates both readings for a problem.
+    pub fn evaluate(problem: &Problem) -> Self {
+        let c = &problem.controller;
+        let d = problem.robot.d.abs();
+        let v_max = problem.reference.v_max();
+        let period = problem.schedule.period();
+        let lhs = 2.0 * c.rho * v_max * period;
+        let a = c.k1;
+        let b = d * c.k2;
+        let rhs_printed = a.max(b);
+        let rhs_proof = a.min(b);
+        let printed_holds = lhs < rhs_printed;
+        let proof_holds = lhs < rhs_proof;
+        let mut warnings = Vec::new();
+        if printed_holds && !proof_holds {
+            warnings.push(format!(
+                "(3.3) as printed holds (2ρv_maxT = {lhs:.6} < max(k1, |d|k2) = {rhs_printed:.6}) \
+                 but the proof needs min(k1, |d|k2) = {rhs_proof:.6}: convergence is not guaranteed"
+            ));
+        }
+        if !printed_holds {
+            warnings.push(format!(
+                "(3.3) fails: 2ρv_maxT = {lhs:.6} ≥ max(k1, |d|k2) = {rhs_printed:.6}; \
+                 Theorem 1 says nothing about this setting"
+            ));
+        }
+        if c.set == SwitchingSet::Box {
+            warnings.push(
+                "the box Ωρ is not invariant under (3.1): the error can leave it again \
+                 (the proof's last step assumes it stays); the disc |ẽ| ≤ 1/ρ is invariant"
+                    .to_string(),
+            );
+        }
+        TheoremCheck {
+            v_max,
+            lhs,
+            rhs_printed,
+            rhs_proof,
+            printed_holds,
+            proof_holds,
+            margin_printed: rhs_printed - lhs,
+            margin_proof: rhs_proof - lhs,
+            sigma_printed: 2.0 * rhs_printed - 2.0 * lhs,
+            sigma_proof: 2.0 * rhs_proof - 2.0 * lhs,
+            warnings,
+        }
+    }
+
+    /// The readings disagree (one holds, the other does not).
+    pub fn disagree(&self) -> bool {
+        self.printed_holds != self.proof_holds
+    }
+}

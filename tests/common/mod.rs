@@ -1,0 +1,4 @@
+//! Shared test helpers. Not every integration test uses every item.
+#![allow(dead_code)]
+
+pub mod reference;
