@@ -18,7 +18,7 @@ mod schema;
 use std::path::{Path, PathBuf};
 
 pub use schema::ALIASES;
-use schema::{FileScenario, KNOWN_KEYS};
+use schema::{keys_of_kind, FileScenario, KNOWN_KEYS};
 
 use crate::sim::{Problem, SimOptions};
 
@@ -205,6 +205,13 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let toml::Value::Table(section_table) = entry else {
         return Err(bad(format!("`{section}` is not a table in the scenario")));
     };
+    // Changing a section's kind drops the keys the new kind does not use,
+    // so that `--set schedule=random --set schedule.width_min=…` works.
+    if field == "kind" {
+        if let Some(keep) = parsed.as_str().and_then(|k| keys_of_kind(section, k)) {
+            section_table.retain(|key, _| key == "kind" || keep.iter().any(|k| *k == key));
+        }
+    }
     section_table.insert(field.to_string(), parsed);
     Ok(())
 }

@@ -66,6 +66,21 @@ pub const ALIASES: &[(&str, &str)] = &[
     ("sample_dt", "simulation.sample_dt"),
 ];
 
+/// The keys each kind of a section accepts besides `kind`; used to drop
+/// inapplicable keys when `--set` changes the kind.
+pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]> {
+    Some(match (section, kind) {
+        ("reference", "paper") => &[],
+        ("reference", "circle") => &["center", "radius", "rate", "phase"],
+        ("reference", "line") => &["start", "velocity"],
+        ("reference", "figure-eight") => &["center", "half_width", "height", "rate", "phase"],
+        ("schedule", "periodic") => &["period", "width"],
+        ("schedule", "list") => &["period", "widths"],
+        ("schedule", "random") => &["period", "width_min", "width_max", "seed"],
+        _ => return None,
+    })
+}
+
 /// Most samples a run may write (10 million rows).
 pub const MAX_SAMPLES: u64 = 10_000_000;
 

@@ -92,6 +92,8 @@ pub struct Transition {
     pub from: Mode,
     /// Mode after.
     pub to: Mode,
+    /// The body-frame error at the instant.
+    pub e: Vec2,
 }
 
 /// V((k+1)T)/V(kT) for a period k spent wholly outside the switching set.
@@ -708,7 +710,7 @@ pub fn simulate(problem: &Problem, opts: &SimOptions) -> Result<Run, SimError> {
                 find_event(&sim, &step, t1, regime, &probes)
             };
             suppress_events = false;
-            if let Some(t_ev) = event {
+            if let Some((t_ev, fired)) = event {
                 stats.events += 1;
                 // Recompute the step so that it ends exactly at the event.
                 let (y_ev, step_ev) = if t_ev > t {
@@ -745,19 +747,16 @@ pub fn simulate(problem: &Problem, opts: &SimOptions) -> Result<Run, SimError> {
                     Regime::Outside { .. } => sim.decide_on_boundary(t, &y, false),
                     Regime::Continuous { inside } => Regime::Continuous { inside: !inside },
                     Regime::Sliding {
-                        face,
-                        k,
-                        on,
-                        inv_width,
+                        k, on, inv_width, ..
                     } => {
-                        let p = sim.point(t, &y, regime);
-                        let (a_in, _) = sim.face_rates(&p.kin, face, on, inv_width);
-                        if a_in <= 0.0 {
-                            // The inside law points inwards again.
+                        // Decide by the event that fired, not by re-reading
+                        // signs that are zero up to rounding at the root.
+                        if fired == 0 {
+                            // a_in reached 0: the inside law points inwards.
                             Regime::Inside
                         } else {
-                            // The outside law points outwards, or the state
-                            // passed a corner of the box.
+                            // a_out reached 0 (the outside law points
+                            // outwards), or the state passed a corner.
                             Regime::Outside { k, on, inv_width }
                         }
                     }
@@ -929,7 +928,8 @@ fn change_regime(
         metrics.first_entry = Some(t);
     }
     if from != to {
-        transitions.push(Transition { t, from, to });
+        let e = sim.kinematics(t, y).e;
+        transitions.push(Transition { t, from, to, e });
         metrics.switches += 1;
         if t - burst.0 <= 1e-9 {
             burst.1 += 1;
@@ -992,19 +992,23 @@ fn probe(
     }
 }
 
-/// The earliest event in the step, if any, located to ~1e-13 s.
+/// The earliest event in the step, if any (located to ~1e-13 s), and the index of the event function that fired.
 fn find_event(
     sim: &Simulator<'_>,
     step: &Step,
     t1: f64,
     regime: Regime,
     probes: &Probes,
-) -> Option<f64> {
+) -> Option<(f64, usize)> {
     let (v0, _, _) = sim.event_values(&probes.points[0], regime);
     let mut prev = v0;
     for j in 1..=PROBES {
         let (vj, thr, n) = sim.event_values(&probes.points[j], regime);
-        let mut best: Option<f64> = None;
+        let mut best: Option<(f64, usize)> = None;
+        let mut keep = |s: f64, i: usize| match best {
+            Some((b, _)) if b <= s => {}
+            _ => best = Some((s, i)),
+        };
         for i in 0..n {
             if vj[i] > thr[i] {
                 let level = if prev[i] <= 0.0 { 0.0 } else { thr[i] };
@@ -1012,7 +1016,7 @@ fn find_event(
                 if prev[i] > level {
                     // Already past the level at the start of the sub-interval
                     // (only possible at s = 0): the event is immediate.
-                    best = Some(best.map_or(lo, |b: f64| b.min(lo)));
+                    keep(lo, i);
                     continue;
                 }
                 let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
@@ -1026,12 +1030,12 @@ fn find_event(
                     hi,
                     s_tol,
                 );
-                best = Some(best.map_or(root, |b: f64| b.min(root)));
+                keep(root, i);
             }
         }
-        if let Some(s) = best {
+        if let Some((s, i)) = best {
             let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };
-            return Some(t_ev.min(t1));
+            return Some((t_ev.min(t1), i));
         }
         prev = vj;
     }
