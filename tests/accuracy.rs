@@ -283,7 +283,7 @@ fn boundary_events_sit_on_the_boundary() {
             continue; // a switching instant, not a crossing
         }
         let g = SwitchingSet::Box.g(rho, tr.e);
-        assert!(g.abs() < 1e-11, "transition {tr:?}: g = {g:e}");
+        assert!(g.abs() < 1e-13, "transition {tr:?}: g = {g:e}");
         checked += 1;
     }
     assert!(checked >= 4);

@@ -710,23 +710,26 @@ pub fn simulate(problem: &Problem, opts: &SimOptions) -> Result<Run, SimError> {
                 find_event(&sim, &step, t1, regime, &probes)
             };
             suppress_events = false;
-            if let Some((t_ev, fired)) = event {
+            if let Some((t_ev, fired_index, level)) = event {
                 stats.events += 1;
-                // Recompute the step so that it ends exactly at the event.
-                let (y_ev, step_ev) = if t_ev > t {
-                    let s = dopri5_step(
-                        &mut |tt, yy| sim.field(tt, yy, regime),
-                        t,
+                // Recompute the step so that it ends exactly at the event,
+                // refining the root on the recomputed state itself.
+                let (t_ev, step_ev) = if t_ev > t {
+                    let (t_ev, s) = refine_event(
+                        &mut sim,
+                        &step,
                         &y,
                         &f0,
-                        t_ev - t,
-                        opts.rtol,
-                        opts.atol,
+                        t_ev,
+                        regime,
+                        (fired_index, level),
+                        opts,
                     );
-                    (s.y1, Some(s))
+                    (t_ev, Some(s))
                 } else {
-                    (y, None)
+                    (t_ev, None)
                 };
+                let y_ev = step_ev.as_ref().map_or(y, |s| s.y1);
                 if let Some(s) = &step_ev {
                     let p = probe(&sim, s, t_ev, regime, fresh_piece.then_some(&y));
                     account(
@@ -751,7 +754,7 @@ pub fn simulate(problem: &Problem, opts: &SimOptions) -> Result<Run, SimError> {
                     } => {
                         // Decide by the event that fired, not by re-reading
                         // signs that are zero up to rounding at the root.
-                        if fired == 0 {
+                        if fired_index == 0 {
                             // a_in reached 0: the inside law points inwards.
                             Regime::Inside
                         } else {
@@ -999,15 +1002,15 @@ fn find_event(
     t1: f64,
     regime: Regime,
     probes: &Probes,
-) -> Option<(f64, usize)> {
+) -> Option<(f64, usize, f64)> {
     let (v0, _, _) = sim.event_values(&probes.points[0], regime);
     let mut prev = v0;
     for j in 1..=PROBES {
         let (vj, thr, n) = sim.event_values(&probes.points[j], regime);
-        let mut best: Option<(f64, usize)> = None;
-        let mut keep = |s: f64, i: usize| match best {
-            Some((b, _)) if b <= s => {}
-            _ => best = Some((s, i)),
+        let mut best: Option<(f64, usize, f64)> = None;
+        let mut keep = |s: f64, i: usize, level: f64| match best {
+            Some((b, _, _)) if b <= s => {}
+            _ => best = Some((s, i, level)),
         };
         for i in 0..n {
             if vj[i] > thr[i] {
@@ -1016,7 +1019,7 @@ fn find_event(
                 if prev[i] > level {
                     // Already past the level at the start of the sub-interval
                     // (only possible at s = 0): the event is immediate.
-                    keep(lo, i);
+                    keep(lo, i, level);
                     continue;
                 }
                 let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
@@ -1030,16 +1033,73 @@ fn find_event(
                     hi,
                     s_tol,
                 );
-                keep(root, i);
+                keep(root, i, level);
             }
         }
-        if let Some((s, i)) = best {
+        if let Some((s, i, level)) = best {
             let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };
-            return Some((t_ev.min(t1), i));
+            return Some((t_ev.min(t1), i, level));
         }
         prev = vj;
     }
     None
+}
+
+/// Newton iterations on the event function evaluated on *recomputed* steps
+/// from the step start, so that the state handed to the next regime is the
+/// integrator's own state at the crossing (not the interpolant's). Returns
+/// the refined time and the step that ends there.
+#[allow(clippy::too_many_arguments)]
+fn refine_event(
+    sim: &mut Simulator<'_>,
+    step: &Step,
+    y0: &State,
+    f0: &State,
+    t_dense: f64,
+    regime: Regime,
+    (index, level): (usize, f64),
+    opts: &SimOptions,
+) -> (f64, Step) {
+    let t0 = step.t0;
+    let t1 = step.t1();
+    let value = |sim: &Simulator<'_>, t: f64, y: &State| {
+        sim.event_values(&sim.point(t, y, regime), regime).0[index] - level
+    };
+    let restep = |sim: &mut Simulator<'_>, t: f64| {
+        dopri5_step(
+            &mut |tt, yy| sim.field(tt, yy, regime),
+            t0,
+            y0,
+            f0,
+            t - t0,
+            opts.rtol,
+            opts.atol,
+        )
+    };
+    // Slope of the event function from the dense output near the root.
+    let delta = 1e-6 * step.h;
+    let (ta, tb) = ((t_dense - delta).max(t0), (t_dense + delta).min(t1));
+    let slope =
+        (value(sim, tb, &step.dense_at(tb)) - value(sim, ta, &step.dense_at(ta))) / (tb - ta);
+    let mut t_ev = t_dense;
+    let mut s = restep(sim, t_ev);
+    if !(slope.is_finite() && slope != 0.0) {
+        return (t_ev, s);
+    }
+    for _ in 0..4 {
+        let phi = value(sim, t_ev, &s.y1);
+        let dt = -phi / slope;
+        let t_new = (t_ev + dt).clamp(t0 + 0.5 * (t_ev - t0), t1);
+        if !(t_new > t0) || t_new == t_ev {
+            break;
+        }
+        t_ev = t_new;
+        s = restep(sim, t_ev);
+        if dt.abs() < 1e-14 * t_ev.abs().max(1.0) {
+            break;
+        }
+    }
+    (t_ev, s)
 }
 
 /// Accounts a step [t0, t1) in a regime: samples, metrics, settling.

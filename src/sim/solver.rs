@@ -229,7 +229,7 @@ mod tests {
     #[test]
     fn step_is_fifth_order_and_dense_output_fourth_order() {
         let mut f = rot;
-        let errs: Vec<(f64, f64)> = [0.2, 0.1]
+        let errs: Vec<(f64, f64)> = [0.08, 0.04]
             .iter()
             .map(|&h| {
                 let y0 = exact(0.3);
