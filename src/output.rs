@@ -16,7 +16,7 @@ pub const CSV_HEADER: &str = "t,x_m,y_m,theta,x_n,y_n,x_p,y_p,e_x,e_y,v,omega,ly
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// Writing or renaming failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {path}")]
     Io {
         /// Destination.
         path: String,

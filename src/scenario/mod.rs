@@ -45,7 +45,7 @@ pub struct Scenario {
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
     /// The file could not be read.
-    #[error("cannot read scenario file {path}: {source}")]
+    #[error("cannot read scenario file {path}")]
     Io {
         /// The file.
         path: PathBuf,
@@ -137,6 +137,16 @@ impl Scenario {
             let mut table: toml::Table = toml::from_str(text).map_err(parse_error)?;
             for arg in sets {
                 apply_set(&mut table, arg)?;
+                // Check after each override, so the message names the culprit.
+                if let Err(e) = table.clone().try_into::<FileScenario>() {
+                    return Err(ScenarioError::BadSet {
+                        arg: arg.clone(),
+                        reason: e
+                            .message()
+                            .trim()
+                            .replace("expected f64", "expected a number"),
+                    });
+                }
             }
             table
                 .try_into()
@@ -209,7 +219,7 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     // so that `--set schedule=random --set schedule.width_min=…` works.
     if field == "kind" {
         if let Some(keep) = parsed.as_str().and_then(|k| keys_of_kind(section, k)) {
-            section_table.retain(|key, _| key == "kind" || keep.iter().any(|k| *k == key));
+            section_table.retain(|key, _| key == "kind" || keep.contains(&key));
         }
     }
     section_table.insert(field.to_string(), parsed);

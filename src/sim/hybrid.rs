@@ -1090,7 +1090,7 @@ fn refine_event(
         let phi = value(sim, t_ev, &s.y1);
         let dt = -phi / slope;
         let t_new = (t_ev + dt).clamp(t0 + 0.5 * (t_ev - t0), t1);
-        if !(t_new > t0) || t_new == t_ev {
+        if t_new <= t0 || t_new == t_ev || t_new.is_nan() {
             break;
         }
         t_ev = t_new;

@@ -1,0 +1,284 @@
+//! The command line as a user meets it: output format, bad input, exit codes.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn intertrack(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_intertrack"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn simulate_writes_the_exact_csv_format() {
+    let o = intertrack(&[
+        "simulate",
+        "--t-end",
+        "2",
+        "--sample-dt",
+        "0.01",
+        "--out",
+        "-",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("t,x_m,y_m,theta,x_n,y_n,x_p,y_p,e_x,e_y,v,omega,lyapunov,mode")
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 201);
+    for (i, row) in rows.iter().enumerate() {
+        assert_eq!(row.len(), 14);
+        let t: f64 = row[0].parse().unwrap();
+        assert_eq!(t, i as f64 * 0.01, "row {i}: exact sample times");
+        for v in &row[1..13] {
+            assert!(v.parse::<f64>().unwrap().is_finite());
+        }
+        assert!(["inside", "on", "off", "sliding"].contains(&row[13]));
+    }
+    // x_p, y_p are the paper's P(t).
+    let last = &rows[200];
+    let t = 2.0f64;
+    assert!((last[6].parse::<f64>().unwrap() - (0.1 - 0.1 * t.cos())).abs() < 1e-15);
+}
+
+#[test]
+fn sliding_scenario_reports_all_modes_and_a_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run.csv");
+    let json = dir.path().join("run.json");
+    let o = intertrack(&[
+        "simulate",
+        "--scenario",
+        "assets/scenarios/sliding.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(&out).unwrap();
+    for mode in ["inside", "on", "off", "sliding"] {
+        assert!(csv.contains(&format!(",{mode}\n")), "mode {mode} appears");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(summary["metrics"]["time_sliding"].as_f64().unwrap() > 0.05);
+    assert_eq!(summary["theorem"]["proof"]["holds"], true);
+    // No temporary files are left behind.
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
+
+#[test]
+fn check_prints_the_theorem_and_metrics() {
+    let o = intertrack(&["check", "--scenario", "assets/scenarios/printed-only.toml"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("as printed") && text.contains("holds"));
+    assert!(text.contains("proof needs") && text.contains("FAILS"));
+    assert!(text.contains("breaks the printed bound"));
+    assert!(text.contains("first entry into the set"));
+}
+
+#[test]
+fn every_shipped_scenario_runs() {
+    for entry in std::fs::read_dir("assets/scenarios").unwrap() {
+        let path = entry.unwrap().path();
+        let o = intertrack(&["check", "--scenario", path.to_str().unwrap()]);
+        assert!(o.status.success(), "{}: {}", path.display(), stderr(&o));
+    }
+}
+
+/// Each bad input: exit code 2, one line naming the key, value and rule, and
+/// the output file untouched.
+#[test]
+fn bad_input_is_rejected_clearly_and_nothing_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_toml = dir.path().join("bad.toml");
+    std::fs::write(&bad_toml, "name = \"x\"\n[robot]\nd = 0.2\nx0 = [\n").unwrap();
+    let unknown = dir.path().join("unknown.toml");
+    let paper = std::fs::read_to_string("assets/scenarios/paper.toml").unwrap();
+    std::fs::write(&unknown, paper.replace("rho = 9.8", "rho = 9.8\ngain = 3")).unwrap();
+    let out = dir.path().join("keep.csv");
+    let cases: Vec<(Vec<String>, &[&str])> = vec![
+        (
+            vec!["--scenario".into(), "no/such/file.toml".into()],
+            &["no/such/file.toml"],
+        ),
+        (
+            vec!["--scenario".into(), bad_toml.display().to_string()],
+            &["bad.toml:4:"],
+        ),
+        (
+            vec!["--scenario".into(), unknown.display().to_string()],
+            &["unknown.toml:", "gain"],
+        ),
+        (
+            vec!["--set".into(), "gain=3".into()],
+            &["gain", "unknown key"],
+        ),
+        (vec!["--set".into(), "rho".into()], &["KEY=VALUE"]),
+        (
+            vec!["--set".into(), "d=0".into()],
+            &["robot.d", "= 0", "non-zero"],
+        ),
+        (
+            vec!["--set".into(), "period=0".into()],
+            &["schedule.period", "> 0"],
+        ),
+        (
+            vec!["--set".into(), "period=-0.1".into()],
+            &["schedule.period", "-0.1"],
+        ),
+        (
+            vec!["--set".into(), "width=0".into()],
+            &["schedule.width", "0 < width < period"],
+        ),
+        (
+            vec!["--set".into(), "width=0.1".into()],
+            &["schedule.width", "0.1", "0 < width < period"],
+        ),
+        (
+            vec!["--set".into(), "width=0.2".into()],
+            &["schedule.width", "0.2"],
+        ),
+        (
+            vec!["--set".into(), "rho=0".into()],
+            &["controller.rho", "> 0"],
+        ),
+        (
+            vec!["--set".into(), "k1=-1".into()],
+            &["controller.k1", "-1", "> 0"],
+        ),
+        (vec!["--set".into(), "k2=-0.5".into()], &["controller.k2"]),
+        (
+            vec!["--set".into(), "k1=nan".into()],
+            &["controller.k1", "NaN", "finite"],
+        ),
+        (
+            vec!["--set".into(), "x0=inf".into()],
+            &["robot.x0", "inf", "finite"],
+        ),
+        (
+            vec!["--set".into(), "theta0=-inf".into()],
+            &["robot.theta0", "finite"],
+        ),
+        (vec!["--set".into(), "k1=abc".into()], &["k1"]),
+        (
+            vec!["--t-end".into(), "0".into()],
+            &["simulation.t_end", "> 0"],
+        ),
+        (
+            vec!["--t-end".into(), "-5".into()],
+            &["simulation.t_end", "-5"],
+        ),
+        (
+            vec!["--sample-dt".into(), "0".into()],
+            &["simulation.sample_dt", "> 0"],
+        ),
+        (
+            vec!["--sample-dt".into(), "-0.01".into()],
+            &["simulation.sample_dt"],
+        ),
+        (
+            vec!["--sample-dt".into(), "1e-9".into()],
+            &["simulation.sample_dt", "samples"],
+        ),
+        (
+            vec!["--set".into(), "set=square".into()],
+            &["controller.set", "square"],
+        ),
+        (
+            vec!["--set".into(), "schedule=random".into()],
+            &["schedule.width_min", "required"],
+        ),
+        (
+            vec!["--set".into(), "schedule.widths=[0.05]".into()],
+            &["schedule.widths", "periodic"],
+        ),
+    ];
+    for (args, needles) in cases {
+        std::fs::write(&out, "precious").unwrap();
+        let mut full = vec!["simulate".to_string()];
+        full.extend(args.clone());
+        full.extend(["--out".to_string(), out.display().to_string()]);
+        let refs: Vec<&str> = full.iter().map(String::as_str).collect();
+        let o = intertrack(&refs);
+        let err = stderr(&o);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{args:?}: exit code; stderr: {err}"
+        );
+        assert_eq!(
+            err.trim_end().lines().count(),
+            1,
+            "{args:?}: one line: {err}"
+        );
+        assert!(err.starts_with("error: "), "{args:?}: {err}");
+        for needle in needles {
+            assert!(
+                err.contains(needle),
+                "{args:?}: {err:?} should mention {needle:?}"
+            );
+        }
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "precious",
+            "{args:?}: output untouched"
+        );
+        assert!(o.stdout.is_empty());
+    }
+    // A missing output directory is caught before simulating.
+    let o = intertrack(&["simulate", "--out", "no/such/dir/out.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("does not exist"));
+    assert!(!Path::new("no/such/dir").exists());
+}
+
+#[test]
+fn fresh_output_file_is_not_created_on_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("new.csv");
+    let o = intertrack(&[
+        "simulate",
+        "--set",
+        "rho=-1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn help_teaches_the_commands() {
+    let o = intertrack(&["simulate", "--help"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    for needle in [
+        "--scenario",
+        "--set",
+        "--t-end",
+        "--sample-dt",
+        "--out",
+        "--json",
+        "t,x_m,y_m,theta",
+    ] {
+        assert!(text.contains(needle), "help mentions {needle}");
+    }
+}
