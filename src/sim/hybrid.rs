@@ -47,7 +47,7 @@ impl Default for SimOptions {
             atol: 1e-12,
             settle_tol: 1e-3,
             h_max: 0.05,
-            max_steps: 50_000_000,
+            max_steps: 10_000_000,
         }
     }
 }
