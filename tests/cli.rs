@@ -282,3 +282,17 @@ fn help_teaches_the_commands() {
         assert!(text.contains(needle), "help mentions {needle}");
     }
 }
+
+#[test]
+fn scenarios_round_trip_through_toml() {
+    use intertrack::scenario::Scenario;
+    for entry in
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenarios")).unwrap()
+    {
+        let path = entry.unwrap().path();
+        let s = Scenario::load(&path, &[]).unwrap();
+        let text = s.to_toml();
+        let back = Scenario::from_toml_str(&text, "round-trip", &[]).unwrap();
+        assert_eq!(s, back, "{}:\n{text}", path.display());
+    }
+}
