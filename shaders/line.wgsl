@@ -1,0 +1,92 @@
+// Thick anti-aliased line segments of constant pixel width, one instance per segment.
+//
+// Each instance reads two consecutive points of a polyline: the same vertex
+// buffer is bound at slot 0 and, offset by one point, at slot 1. The quad is
+// expanded in pixel space around the segment; the fragment shader computes the
+// analytic coverage of a capsule (round caps, so joins are round too). A
+// zero-length segment is a disc: that is how markers are drawn.
+
+struct Draw {
+    clip_from_local: mat4x4<f32>,
+    color: vec4<f32>,
+    // Size of the viewport in pixels.
+    viewport_px: vec2<f32>,
+    // Full line width in pixels.
+    width_px: f32,
+    // 1: colour from palette[style & 0xff], 0: uniform colour.
+    use_palette: u32,
+    palette: array<vec4<f32>, 4>,
+};
+
+@group(0) @binding(0) var<uniform> draw: Draw;
+
+struct VertexOut {
+    @builtin(position) clip: vec4<f32>,
+    // Fragment position in the segment frame, pixels: x along, y across.
+    @location(0) seg_px: vec2<f32>,
+    @location(1) @interpolate(flat) len_px: f32,
+    @location(2) @interpolate(flat) color: vec4<f32>,
+};
+
+const PEN_UP: u32 = 256u;
+const AA_MARGIN_PX: f32 = 1.0;
+
+fn px_from_clip(c: vec4<f32>) -> vec2<f32> {
+    return (c.xy / c.w * 0.5 + vec2<f32>(0.5)) * draw.viewport_px;
+}
+
+@vertex
+fn vs_main(
+    @builtin(vertex_index) vi: u32,
+    @location(0) a_pos: vec2<f32>,
+    @location(1) a_style: u32,
+    @location(2) b_pos: vec2<f32>,
+) -> VertexOut {
+    var out: VertexOut;
+    let a_px = px_from_clip(draw.clip_from_local * vec4<f32>(a_pos, 0.0, 1.0));
+    let b_px = px_from_clip(draw.clip_from_local * vec4<f32>(b_pos, 0.0, 1.0));
+    let ab = b_px - a_px;
+    let len = length(ab);
+    var dir = vec2<f32>(1.0, 0.0);
+    if (len > 1e-4) {
+        dir = ab / len;
+    }
+    let nrm = vec2<f32>(-dir.y, dir.x);
+    let r = 0.5 * draw.width_px + AA_MARGIN_PX;
+
+    // Two triangles: corners (along, across) in {0,1} x {-1,1}.
+    var corners = array<vec2<f32>, 6>(
+        vec2<f32>(0.0, -1.0), vec2<f32>(1.0, -1.0), vec2<f32>(1.0, 1.0),
+        vec2<f32>(0.0, -1.0), vec2<f32>(1.0, 1.0), vec2<f32>(0.0, 1.0),
+    );
+    let corner = corners[vi];
+    let along = mix(-r, len + r, corner.x);
+    let across = corner.y * r;
+    let p_px = a_px + dir * along + nrm * across;
+
+    out.clip = vec4<f32>(p_px / draw.viewport_px * 2.0 - vec2<f32>(1.0), 0.0, 1.0);
+    if ((a_style & PEN_UP) != 0u) {
+        // Degenerate, outside the clip volume: nothing is rasterised.
+        out.clip = vec4<f32>(-2.0, -2.0, 0.0, 1.0);
+    }
+    out.seg_px = vec2<f32>(along, across);
+    out.len_px = len;
+    if (draw.use_palette != 0u) {
+        out.color = draw.palette[min(a_style & 0xffu, 3u)];
+    } else {
+        out.color = draw.color;
+    }
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    // Distance to the segment [0, len] x {0}.
+    let dx = max(max(-in.seg_px.x, in.seg_px.x - in.len_px), 0.0);
+    let dist = length(vec2<f32>(dx, in.seg_px.y));
+    let coverage = clamp(0.5 * draw.width_px + 0.5 - dist, 0.0, 1.0);
+    if (coverage <= 0.0) {
+        discard;
+    }
+    return vec4<f32>(in.color.rgb, in.color.a * coverage);
+}

@@ -1,0 +1,156 @@
+//! Small GPU helpers: growable vertex buffers and the per-draw uniform block.
+
+use bytemuck::{Pod, Zeroable};
+use glam::Mat4;
+
+use super::lod::{LinePoint, LodTrail};
+
+/// Alignment of one [`DrawUniform`] slot in the dynamic-offset uniform buffer.
+pub const UNIFORM_SLOT: u64 = 256;
+
+/// Per-draw uniform block, shared by `line.wgsl` and `fill.wgsl`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct DrawUniform {
+    /// Clip space from the draw's local frame.
+    pub clip_from_local: [[f32; 4]; 4],
+    /// Colour (target colour space, unpremultiplied).
+    pub color: [f32; 4],
+    /// Viewport size in pixels.
+    pub viewport_px: [f32; 2],
+    /// Full line width in pixels.
+    pub width_px: f32,
+    /// 1: colour per point from `palette`, 0: `color`.
+    pub use_palette: u32,
+    /// Mode palette (target colour space).
+    pub palette: [[f32; 4]; 4],
+}
+
+impl DrawUniform {
+    /// A uniform-colour draw.
+    pub fn new(
+        clip_from_local: Mat4,
+        color: [f32; 4],
+        viewport_px: [f32; 2],
+        width_px: f32,
+    ) -> Self {
+        DrawUniform {
+            clip_from_local: clip_from_local.to_cols_array_2d(),
+            color,
+            viewport_px,
+            width_px,
+            use_palette: 0,
+            palette: [[0.0; 4]; 4],
+        }
+    }
+}
+
+/// A vertex buffer that grows by doubling and uploads only what was appended.
+#[derive(Debug)]
+pub struct GrowBuffer {
+    /// The GPU buffer (capacity may exceed the uploaded length).
+    pub buffer: wgpu::Buffer,
+    capacity_bytes: u64,
+    uploaded_bytes: u64,
+    label: &'static str,
+}
+
+impl GrowBuffer {
+    /// Empty buffer with room for `capacity_bytes`.
+    pub fn new(device: &wgpu::Device, label: &'static str, capacity_bytes: u64) -> Self {
+        let capacity_bytes = capacity_bytes.max(256).next_power_of_two();
+        GrowBuffer {
+            buffer: Self::create(device, label, capacity_bytes),
+            capacity_bytes,
+            uploaded_bytes: 0,
+            label,
+        }
+    }
+
+    fn create(device: &wgpu::Device, label: &'static str, size: u64) -> wgpu::Buffer {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        })
+    }
+
+    /// Makes the GPU copy equal to `data`, assuming previously synced data is a
+    /// prefix of it (append-only). Set `rewrite` to upload everything anyway.
+    pub fn sync(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8], rewrite: bool) {
+        let len = data.len() as u64;
+        // One spare point after the end keeps the "next point" binding (offset 16) valid.
+        let needed = len + 16;
+        if needed > self.capacity_bytes {
+            self.capacity_bytes = needed.next_power_of_two();
+            self.buffer = Self::create(device, self.label, self.capacity_bytes);
+            self.uploaded_bytes = 0;
+        }
+        let start = if rewrite || self.uploaded_bytes > len {
+            0
+        } else {
+            self.uploaded_bytes
+        };
+        // write_buffer needs 4-byte multiples; our vertex types are 8 or 16 bytes.
+        if len > start {
+            queue.write_buffer(&self.buffer, start, &data[start as usize..]);
+        }
+        self.uploaded_bytes = len;
+    }
+
+    /// Bytes currently uploaded.
+    pub fn len_bytes(&self) -> u64 {
+        self.uploaded_bytes
+    }
+}
+
+/// A [`LodTrail`] mirrored on the GPU: one buffer for raw samples, one per level.
+#[derive(Debug)]
+pub struct GpuTrail {
+    /// CPU side (source of truth).
+    pub lod: LodTrail,
+    /// Raw samples.
+    pub raw: GrowBuffer,
+    /// Simplified levels, same order as `lod.levels`.
+    pub levels: Vec<GrowBuffer>,
+}
+
+impl GpuTrail {
+    /// Uploads `lod` (and later appends) to new buffers.
+    pub fn new(device: &wgpu::Device, queue: &wgpu::Queue, lod: LodTrail) -> Self {
+        let point = std::mem::size_of::<LinePoint>() as u64;
+        let mut trail = GpuTrail {
+            raw: GrowBuffer::new(device, "trail raw", (lod.raw.len() as u64 + 1) * point),
+            levels: lod
+                .levels
+                .iter()
+                .map(|l| {
+                    GrowBuffer::new(device, "trail level", (l.points.len() as u64 + 1) * point)
+                })
+                .collect(),
+            lod,
+        };
+        trail.sync(device, queue);
+        trail
+    }
+
+    /// Appends points and uploads what changed.
+    pub fn extend(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        points: impl IntoIterator<Item = LinePoint>,
+    ) {
+        self.lod.extend(points);
+        self.sync(device, queue);
+    }
+
+    fn sync(&mut self, device: &wgpu::Device, queue: &wgpu::Queue) {
+        self.raw
+            .sync(device, queue, bytemuck::cast_slice(&self.lod.raw), false);
+        for (buf, level) in self.levels.iter_mut().zip(&self.lod.levels) {
+            buf.sync(device, queue, bytemuck::cast_slice(&level.points), false);
+        }
+    }
+}

@@ -1,0 +1,292 @@
+//! Level-of-detail polylines for long, growing trails.
+//!
+//! A trail is stored raw (every sample) plus a stack of simplified copies
+//! (Douglas–Peucker at tolerances `tol_0·2^k`). Simplification works on
+//! fixed-size chunks of raw samples, so appending samples only ever simplifies
+//! the newest completed chunk. Points where the mode changes are always kept,
+//! so colouring by mode survives simplification.
+//!
+//! To draw the prefix `raw[0..=i]` at level `k`, draw the level's points for the
+//! chunks completed before `i`, then the raw samples from that chunk boundary to
+//! `i`; see [`LodTrail::prefix`].
+
+use bytemuck::{Pod, Zeroable};
+
+/// Flag in [`LinePoint::style`]: no segment starts at this point (pen up).
+pub const PEN_UP: u32 = 1 << 8;
+
+/// One polyline vertex as uploaded to the GPU (16 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Pod, Zeroable)]
+pub struct LinePoint {
+    /// Position in the draw's local frame (f32, relative to the scene origin).
+    pub pos: [f32; 2],
+    /// Palette index (low 8 bits) and flags such as [`PEN_UP`].
+    pub style: u32,
+    /// Padding / free for later use (keeps 16-byte stride).
+    pub pad: u32,
+}
+
+impl LinePoint {
+    /// A point with palette index `mode`.
+    pub fn new(pos: [f32; 2], mode: u32) -> Self {
+        LinePoint {
+            pos,
+            style: mode,
+            pad: 0,
+        }
+    }
+
+    /// A point from which no segment is drawn.
+    pub fn pen_up(pos: [f32; 2]) -> Self {
+        LinePoint {
+            pos,
+            style: PEN_UP,
+            pad: 0,
+        }
+    }
+
+    fn mode(&self) -> u32 {
+        self.style & 0xFF
+    }
+}
+
+/// One simplified copy of the trail.
+#[derive(Clone, Debug, Default)]
+pub struct Level {
+    /// Douglas–Peucker tolerance of this level, in the units of the points.
+    pub tolerance: f32,
+    /// Simplified points of all completed chunks (chunk `c` ends at raw `(c+1)·chunk`).
+    pub points: Vec<LinePoint>,
+    /// `chunk_end[c]`: number of points in `points` once chunk `c` is included.
+    pub chunk_end: Vec<u32>,
+}
+
+/// A range of segments to draw from one buffer: `first..first+count` instances,
+/// instance `j` joins point `j` to point `j+1`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct SegmentRange {
+    /// First segment (= first point index).
+    pub first: u32,
+    /// Number of segments.
+    pub count: u32,
+}
+
+/// What to draw for a prefix: some segments of a level, then raw segments.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Prefix {
+    /// Level used for the completed chunks (`None`: raw only).
+    pub level: Option<usize>,
+    /// Segments of that level.
+    pub level_segments: SegmentRange,
+    /// Raw segments after the last completed chunk.
+    pub raw_segments: SegmentRange,
+}
+
+impl Prefix {
+    /// Total number of segment instances.
+    pub fn instances(&self) -> u32 {
+        self.level_segments.count + self.raw_segments.count
+    }
+}
+
+/// A growing trail with its simplified levels.
+#[derive(Clone, Debug)]
+pub struct LodTrail {
+    /// Every sample.
+    pub raw: Vec<LinePoint>,
+    /// Simplified copies, increasing tolerance.
+    pub levels: Vec<Level>,
+    /// Raw samples per chunk.
+    pub chunk: usize,
+}
+
+impl LodTrail {
+    /// Empty trail with `n_levels` levels of tolerance `base_tolerance·2^k`.
+    pub fn new(base_tolerance: f32, n_levels: usize, chunk: usize) -> Self {
+        LodTrail {
+            raw: Vec::new(),
+            levels: (0..n_levels)
+                .map(|k| Level {
+                    tolerance: base_tolerance * (1u32 << k.min(31)) as f32,
+                    ..Level::default()
+                })
+                .collect(),
+            chunk: chunk.max(2),
+        }
+    }
+
+    /// Number of completed (simplified) chunks.
+    pub fn completed_chunks(&self) -> usize {
+        self.levels.first().map_or(0, |l| l.chunk_end.len())
+    }
+
+    /// Appends raw points and simplifies every chunk completed by them.
+    pub fn extend(&mut self, points: impl IntoIterator<Item = LinePoint>) {
+        self.raw.extend(points);
+        while self.raw.len() > (self.completed_chunks() + 1) * self.chunk {
+            let c = self.completed_chunks();
+            let lo = c * self.chunk;
+            let hi = lo + self.chunk; // inclusive end point
+            let slice = &self.raw[lo..=hi];
+            for level in &mut self.levels {
+                let mut kept = simplify_by_mode(slice, level.tolerance);
+                if c > 0 {
+                    kept.remove(0); // the chunk's first point ends the previous chunk
+                }
+                level.points.extend(kept.into_iter().map(|j| slice[j]));
+                level.chunk_end.push(level.points.len() as u32);
+            }
+        }
+    }
+
+    /// Segments to draw for the prefix `raw[0..=upto]`, with the coarsest level
+    /// whose tolerance is at most `max_tolerance`.
+    pub fn prefix(&self, upto: usize, max_tolerance: f32) -> Prefix {
+        let upto = upto.min(self.raw.len().saturating_sub(1));
+        let full = (upto / self.chunk).min(self.completed_chunks());
+        let level = self
+            .levels
+            .iter()
+            .rposition(|l| l.tolerance <= max_tolerance)
+            .filter(|_| full > 0);
+        match level {
+            None => Prefix {
+                level: None,
+                level_segments: SegmentRange::default(),
+                raw_segments: SegmentRange {
+                    first: 0,
+                    count: upto as u32,
+                },
+            },
+            Some(k) => {
+                let n_level_points = self.levels[k].chunk_end[full - 1];
+                let start = full * self.chunk;
+                Prefix {
+                    level: Some(k),
+                    level_segments: SegmentRange {
+                        first: 0,
+                        count: n_level_points.saturating_sub(1),
+                    },
+                    raw_segments: SegmentRange {
+                        first: start as u32,
+                        count: (upto - start) as u32,
+                    },
+                }
+            }
+        }
+    }
+}
+
+/// Indices of `pts` to keep: both ends, every mode change, and a Douglas–Peucker
+/// simplification of each constant-mode run at `tolerance`.
+pub fn simplify_by_mode(pts: &[LinePoint], tolerance: f32) -> Vec<usize> {
+    let mut keep = vec![false; pts.len()];
+    if pts.is_empty() {
+        return Vec::new();
+    }
+    let mut run_start = 0;
+    for j in 1..=pts.len() {
+        let boundary = j == pts.len() || pts[j].mode() != pts[j - 1].mode();
+        if boundary {
+            // run is run_start..j; the next run starts at j (kept too), so the
+            // segment (j-1 → j) keeps the colour of j-1.
+            let end = j - 1;
+            douglas_peucker(pts, run_start, end, tolerance, &mut keep);
+            if j < pts.len() {
+                keep[j - 1] = true;
+                keep[j] = true;
+            }
+            run_start = j;
+        }
+    }
+    keep.iter()
+        .enumerate()
+        .filter_map(|(j, &k)| k.then_some(j))
+        .collect()
+}
+
+/// Marks the points of `pts[first..=last]` kept by Douglas–Peucker (iterative).
+fn douglas_peucker(pts: &[LinePoint], first: usize, last: usize, tol: f32, keep: &mut [bool]) {
+    keep[first] = true;
+    keep[last] = true;
+    let tol2 = f64::from(tol) * f64::from(tol);
+    let mut stack = vec![(first, last)];
+    while let Some((a, b)) = stack.pop() {
+        if b <= a + 1 {
+            continue;
+        }
+        let pa = pts[a].pos.map(f64::from);
+        let pb = pts[b].pos.map(f64::from);
+        let (mut worst, mut worst_d2) = (a, -1.0);
+        for (j, p) in pts.iter().enumerate().take(b).skip(a + 1) {
+            let d2 = dist2_to_segment(p.pos.map(f64::from), pa, pb);
+            if d2 > worst_d2 {
+                worst_d2 = d2;
+                worst = j;
+            }
+        }
+        if worst_d2 > tol2 {
+            keep[worst] = true;
+            stack.push((a, worst));
+            stack.push((worst, b));
+        }
+    }
+}
+
+fn dist2_to_segment(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let ap = [p[0] - a[0], p[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let s = if len2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = [ap[0] - s * ab[0], ap[1] - s * ab[1]];
+    d[0] * d[0] + d[1] * d[1]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn circle(n: usize) -> Vec<LinePoint> {
+        (0..n)
+            .map(|i| {
+                let a = i as f32 * 0.01;
+                LinePoint::new([a.cos(), a.sin()], ((i / 700) % 3) as u32)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn prefix_is_continuous_and_keeps_mode_changes() {
+        let mut trail = LodTrail::new(1e-4, 8, 256);
+        let pts = circle(5000);
+        trail.extend(pts[..1234].iter().copied());
+        trail.extend(pts[1234..].iter().copied());
+        assert_eq!(trail.completed_chunks(), (5000 - 1) / 256);
+        for level in &trail.levels {
+            // level ends exactly at the raw chunk boundary
+            let c = trail.completed_chunks();
+            assert_eq!(*level.points.last().unwrap(), pts[c * 256]);
+            for j in (700..5000).step_by(700) {
+                assert!(level.points.contains(&pts[j]), "mode change {j} kept");
+            }
+        }
+        let pre = trail.prefix(4000, 1e-2);
+        let k = pre.level.unwrap();
+        assert!(trail.levels[k].tolerance <= 1e-2);
+        assert_eq!(pre.raw_segments.first as usize, (4000 / 256) * 256);
+        assert_eq!(
+            pre.raw_segments.first + pre.raw_segments.count,
+            4000,
+            "raw tail reaches the current sample"
+        );
+        assert!(pre.instances() < 400, "simplified: {}", pre.instances());
+        let raw_only = trail.prefix(4000, 1e-9);
+        assert_eq!(raw_only.level, None);
+        assert_eq!(raw_only.raw_segments.count, 4000);
+    }
+}

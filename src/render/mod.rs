@@ -1,0 +1,83 @@
+//! Renderer for intertrack scenes: world view (reference, robot, trails, Ωρ) and
+//! error phase plane, drawn with our own wgpu pipelines plus an egui text overlay.
+//!
+//! The module knows nothing of the simulation: callers fill a [`SceneInput`].
+//! One entry point serves windows and headless use:
+//!
+//! ```no_run
+//! use intertrack::render::{FrameState, OffscreenRenderer, SceneInput, ViewLayout};
+//! # fn main() -> Result<(), intertrack::render::RenderError> {
+//! let scene = SceneInput::default(); // fill from the simulation
+//! let mut off = OffscreenRenderer::new(&scene, 1280, 720)?;
+//! let frame = FrameState::fit(&scene, [1280, 720], ViewLayout::Both, scene.samples.len());
+//! let image = off.render(&frame)?;
+//! intertrack::render::encode::write_png("frame.png", &image)?;
+//! # Ok(()) }
+//! ```
+//!
+//! With a window: `Renderer::new(&device, &queue, surface_format, 4)`, then per frame
+//! `renderer.prepare(&device, &queue, &frame)` and
+//! `renderer.render(&device, &queue, &surface_view)`.
+
+pub mod camera;
+pub mod demo;
+pub mod encode;
+pub mod frame;
+pub mod grid;
+pub mod lod;
+pub mod offscreen;
+pub mod scene;
+pub mod snapshot;
+pub mod theme;
+
+mod gpu;
+mod overlay;
+mod renderer;
+
+pub use camera::Camera2d;
+pub use frame::{view_rects, FrameState, ViewKind, ViewRect};
+pub use offscreen::{Headless, OffscreenRenderer, OffscreenTarget, RgbaImage};
+pub use renderer::Renderer;
+pub use scene::{Mode, SceneInput, SwitchSet, TrailSample, ViewLayout};
+pub use theme::{Rgba, Theme};
+
+/// Errors of the renderer and its headless / encoding helpers.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    /// No adapter (not even a software one).
+    #[error(
+        "no GPU adapter found; on Debian install a software one: apt-get install mesa-vulkan-drivers ({0})"
+    )]
+    NoAdapter(String),
+    /// The adapter refused to create a device.
+    #[error("could not create a GPU device: {0}")]
+    Device(#[from] wgpu::RequestDeviceError),
+    /// Waiting for the GPU failed.
+    #[error("waiting for the GPU failed: {0}")]
+    Poll(#[from] wgpu::PollError),
+    /// Mapping the readback buffer failed.
+    #[error("reading the frame back failed: {0}")]
+    Readback(String),
+    /// Target size is zero or above the device limit.
+    #[error("bad target size {width}x{height} (must be 1..={max})")]
+    BadSize {
+        /// Requested width.
+        width: u32,
+        /// Requested height.
+        height: u32,
+        /// Device limit.
+        max: u32,
+    },
+    /// File I/O.
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+    /// PNG encoding or decoding.
+    #[error("PNG error: {0}")]
+    Png(String),
+    /// GIF encoding.
+    #[error("GIF error: {0}")]
+    Gif(String),
+    /// A background encoder thread died.
+    #[error("encoder thread failed: {0}")]
+    Thread(String),
+}

@@ -1,0 +1,260 @@
+//! Headless rendering: adapter/device without a surface, an offscreen target of
+//! any size, and RGBA8 readback.
+
+use std::sync::mpsc;
+
+use super::frame::FrameState;
+use super::renderer::Renderer;
+use super::scene::SceneInput;
+use super::RenderError;
+
+/// Colour format of offscreen targets: 8-bit RGBA, sRGB-encoded.
+pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// WebGPU requires `bytes_per_row` of texture→buffer copies to be a multiple of this.
+pub const COPY_ROW_ALIGN: u32 = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+
+/// A headless GPU: instance, adapter, device and queue.
+pub struct Headless {
+    /// The wgpu instance.
+    pub instance: wgpu::Instance,
+    /// The chosen adapter (on CI usually `llvmpipe`).
+    pub adapter: wgpu::Adapter,
+    /// The device.
+    pub device: wgpu::Device,
+    /// Its queue.
+    pub queue: wgpu::Queue,
+}
+
+impl Headless {
+    /// Creates a device on any adapter (hardware or software; no surface needed).
+    pub fn new() -> Result<Self, RenderError> {
+        pollster::block_on(Self::new_async())
+    }
+
+    /// Async version of [`Headless::new`].
+    pub async fn new_async() -> Result<Self, RenderError> {
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        let adapter = instance
+            .request_adapter(&wgpu::RequestAdapterOptions {
+                power_preference: wgpu::PowerPreference::HighPerformance,
+                force_fallback_adapter: false,
+                compatible_surface: None,
+                apply_limit_buckets: false,
+            })
+            .await
+            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        let (device, queue) = adapter
+            .request_device(&wgpu::DeviceDescriptor {
+                label: Some("intertrack headless"),
+                required_features: wgpu::Features::empty(),
+                required_limits: wgpu::Limits::downlevel_defaults()
+                    .using_resolution(adapter.limits()),
+                ..Default::default()
+            })
+            .await?;
+        Ok(Headless {
+            instance,
+            adapter,
+            device,
+            queue,
+        })
+    }
+
+    /// One line describing the adapter, e.g. `llvmpipe (Cpu, Vulkan)`.
+    pub fn describe(&self) -> String {
+        let info = self.adapter.get_info();
+        format!("{} ({:?}, {:?})", info.name, info.device_type, info.backend)
+    }
+
+    /// Largest of `wanted` and smaller powers of two that `format` supports for MSAA.
+    pub fn sample_count(&self, format: wgpu::TextureFormat, wanted: u32) -> u32 {
+        let flags = self.adapter.get_texture_format_features(format).flags;
+        let mut n = wanted.max(1).next_power_of_two();
+        while n > 1 && !flags.sample_count_supported(n) {
+            n /= 2;
+        }
+        n
+    }
+}
+
+/// A tightly packed RGBA8 image (sRGB), rows top to bottom.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RgbaImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height * 4` bytes.
+    pub pixels: Vec<u8>,
+}
+
+impl RgbaImage {
+    /// RGBA of pixel `(x, y)`.
+    pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = ((y * self.width + x) * 4) as usize;
+        [
+            self.pixels[i],
+            self.pixels[i + 1],
+            self.pixels[i + 2],
+            self.pixels[i + 3],
+        ]
+    }
+}
+
+/// Row pitch of a readback buffer for `width` RGBA8 pixels: padded to 256 bytes.
+pub fn padded_bytes_per_row(width: u32) -> u32 {
+    let unpadded = width * 4;
+    unpadded.div_ceil(COPY_ROW_ALIGN) * COPY_ROW_ALIGN
+}
+
+/// An offscreen colour texture of `width × height` plus its readback buffer.
+pub struct OffscreenTarget {
+    /// The texture rendered into.
+    pub texture: wgpu::Texture,
+    /// Its view (pass it to [`Renderer::render`]).
+    pub view: wgpu::TextureView,
+    readback: wgpu::Buffer,
+    width: u32,
+    height: u32,
+}
+
+impl OffscreenTarget {
+    /// Creates a target; fails if the size exceeds the device limits or is zero.
+    pub fn new(device: &wgpu::Device, width: u32, height: u32) -> Result<Self, RenderError> {
+        let max = device.limits().max_texture_dimension_2d;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadSize { width, height, max });
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("intertrack offscreen"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: OFFSCREEN_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let readback = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("intertrack readback"),
+            size: u64::from(padded_bytes_per_row(width)) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Ok(OffscreenTarget {
+            texture,
+            view,
+            readback,
+            width,
+            height,
+        })
+    }
+
+    /// `[width, height]`.
+    pub fn size(&self) -> [u32; 2] {
+        [self.width, self.height]
+    }
+
+    /// Copies the texture to the readback buffer and returns tightly packed RGBA8.
+    pub fn read_rgba8(
+        &self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+    ) -> Result<RgbaImage, RenderError> {
+        let pitch = padded_bytes_per_row(self.width);
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("intertrack readback"),
+        });
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &self.texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.readback,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(pitch),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+        queue.submit(Some(encoder.finish()));
+        let slice = self.readback.slice(..);
+        let (tx, rx) = mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            // The receiver outlives this callback (we block on it below).
+            let _ = tx.send(r);
+        });
+        device.poll(wgpu::PollType::wait_indefinitely())?;
+        rx.recv()
+            .map_err(|_| RenderError::Readback("map callback dropped".into()))?
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        let row = (self.width * 4) as usize;
+        let mut pixels = Vec::with_capacity(row * self.height as usize);
+        {
+            let mapped = slice
+                .get_mapped_range()
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            for y in 0..self.height as usize {
+                let at = y * pitch as usize;
+                pixels.extend_from_slice(&mapped[at..at + row]);
+            }
+        }
+        self.readback.unmap();
+        Ok(RgbaImage {
+            width: self.width,
+            height: self.height,
+            pixels,
+        })
+    }
+}
+
+/// Everything needed to render frames of one scene without a window.
+pub struct OffscreenRenderer {
+    /// The headless GPU.
+    pub gpu: Headless,
+    /// The renderer (scene already set).
+    pub renderer: Renderer,
+    /// The target frames are drawn into.
+    pub target: OffscreenTarget,
+}
+
+impl OffscreenRenderer {
+    /// Headless device, a `width × height` target, MSAA 4x where supported, and `scene` uploaded.
+    pub fn new(scene: &SceneInput, width: u32, height: u32) -> Result<Self, RenderError> {
+        let gpu = Headless::new()?;
+        let samples = gpu.sample_count(OFFSCREEN_FORMAT, 4);
+        let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT, samples);
+        renderer.set_scene(&gpu.device, &gpu.queue, scene);
+        let target = OffscreenTarget::new(&gpu.device, width, height)?;
+        Ok(OffscreenRenderer {
+            gpu,
+            renderer,
+            target,
+        })
+    }
+
+    /// Renders `frame` (its `size_px` is forced to the target size) and reads it back.
+    pub fn render(&mut self, frame: &FrameState) -> Result<RgbaImage, RenderError> {
+        let mut frame = frame.clone();
+        frame.size_px = self.target.size();
+        let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        self.renderer.prepare(device, queue, &frame);
+        self.renderer.render(device, queue, &self.target.view);
+        self.target.read_rgba8(device, queue)
+    }
+}

@@ -1,0 +1,432 @@
+//! Text and 2-D decorations drawn with egui (via egui-wgpu) on top of the scene:
+//! tick labels, scale bar, legend, time and mode.
+
+use egui::{Align2, Color32, FontId, Pos2, Rect, Stroke, Vec2};
+use glam::DVec2;
+
+use super::camera::Camera2d;
+use super::frame::{FrameState, ViewKind, ViewRect};
+use super::grid::{grid_steps, multiples, nice_ceil, tick_label};
+use super::scene::{Mode, SceneInput, SwitchSet, ViewLayout};
+use super::theme::{Rgba, Theme};
+
+/// egui context + egui-wgpu renderer used for the overlay.
+pub(crate) struct Overlay {
+    ctx: egui::Context,
+    renderer: egui_wgpu::Renderer,
+    jobs: Vec<egui::ClippedPrimitive>,
+    to_free: Vec<egui::TextureId>,
+    screen: egui_wgpu::ScreenDescriptor,
+    frames: u64,
+}
+
+fn c32(c: Rgba) -> Color32 {
+    let [r, g, b, a] = c.to_rgba8();
+    Color32::from_rgba_unmultiplied(r, g, b, a)
+}
+
+impl Overlay {
+    pub(crate) fn new(device: &wgpu::Device, format: wgpu::TextureFormat, samples: u32) -> Self {
+        let options = egui_wgpu::RendererOptions {
+            msaa_samples: samples,
+            ..egui_wgpu::RendererOptions::PREDICTABLE
+        };
+        Overlay {
+            ctx: egui::Context::default(),
+            renderer: egui_wgpu::Renderer::new(device, format, options),
+            jobs: Vec::new(),
+            to_free: Vec::new(),
+            screen: egui_wgpu::ScreenDescriptor {
+                size_in_pixels: [1, 1],
+                pixels_per_point: 1.0,
+            },
+            frames: 0,
+        }
+    }
+
+    pub(crate) fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        frame: &FrameState,
+        rects: &[ViewRect],
+        scene: Option<&SceneInput>,
+    ) {
+        let ppp = frame.scale.max(0.1);
+        let size = frame.size_px;
+        let mut input = egui::RawInput {
+            screen_rect: Some(Rect::from_min_size(
+                Pos2::ZERO,
+                Vec2::new(size[0] as f32 / ppp, size[1] as f32 / ppp),
+            )),
+            // Deterministic clock: a fixed step per prepared frame.
+            time: Some(self.frames as f64 / 60.0),
+            ..Default::default()
+        };
+        if let Some(vp) = input.viewports.get_mut(&egui::ViewportId::ROOT) {
+            vp.native_pixels_per_point = Some(ppp);
+        }
+        self.frames += 1;
+        let output = self.ctx.run_pass(input, |ctx| {
+            let painter = ctx.layer_painter(egui::LayerId::background());
+            if let Some(scene) = scene {
+                let painter = Painter {
+                    p: &painter,
+                    ppp,
+                    theme: &frame.theme,
+                };
+                for rect in rects {
+                    painter.view(rect, scene, frame);
+                }
+            }
+        });
+        let mut output = output;
+        // Every delta must be applied or freed (egui panics on dropped deltas).
+        for (id, deltas) in std::mem::take(&mut output.textures_delta.set) {
+            for delta in &deltas {
+                self.renderer.update_texture(device, queue, id, delta);
+            }
+        }
+        self.to_free
+            .extend(std::mem::take(&mut output.textures_delta.free));
+        self.jobs = self.ctx.tessellate(output.shapes, output.pixels_per_point);
+        self.screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: size,
+            pixels_per_point: output.pixels_per_point,
+        };
+    }
+
+    pub(crate) fn update_buffers(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+    ) -> Vec<wgpu::CommandBuffer> {
+        self.renderer
+            .update_buffers(device, queue, encoder, &self.jobs, &self.screen)
+    }
+
+    pub(crate) fn render(&self, pass: &mut wgpu::RenderPass<'static>) {
+        self.renderer.render(pass, &self.jobs, &self.screen);
+    }
+
+    pub(crate) fn free_textures(&mut self) {
+        for id in self.to_free.drain(..) {
+            self.renderer.free_texture(&id);
+        }
+    }
+}
+
+struct Painter<'a> {
+    p: &'a egui::Painter,
+    ppp: f32,
+    theme: &'a Theme,
+}
+
+const FONT: f32 = 12.0;
+
+impl Painter<'_> {
+    /// View rectangle in points.
+    fn rect_pt(&self, r: &ViewRect) -> Rect {
+        Rect::from_min_size(
+            Pos2::new(r.x as f32 / self.ppp, r.y as f32 / self.ppp),
+            Vec2::new(r.w as f32 / self.ppp, r.h as f32 / self.ppp),
+        )
+    }
+
+    fn pt_from_world(&self, cam: &Camera2d, r: &ViewRect, q: DVec2) -> Pos2 {
+        let px = cam.px_from_world(q, r.size());
+        Pos2::new(
+            (px.x as f32 + r.x as f32) / self.ppp,
+            (px.y as f32 + r.y as f32) / self.ppp,
+        )
+    }
+
+    fn text(&self, at: Pos2, anchor: Align2, s: &str, size: f32, color: Rgba) -> Rect {
+        self.p
+            .text(at, anchor, s, FontId::proportional(size), c32(color))
+    }
+
+    /// Text on a translucent panel.
+    fn label(&self, at: Pos2, anchor: Align2, s: &str, size: f32) -> Rect {
+        let galley = self.p.layout_no_wrap(
+            s.to_string(),
+            FontId::proportional(size),
+            c32(self.theme.text),
+        );
+        let r = anchor.anchor_size(at, galley.size());
+        self.p
+            .rect_filled(r.expand(3.0), 3.0, c32(self.theme.panel));
+        self.p.galley(r.min, galley, c32(self.theme.text));
+        r
+    }
+
+    fn view(&self, r: &ViewRect, scene: &SceneInput, frame: &FrameState) {
+        let (cam, x_name, y_name) = match r.kind {
+            ViewKind::World => (&frame.world_camera, "x [m]", "y [m]"),
+            ViewKind::Phase => (&frame.phase_camera, "ẽx [m]", "ẽy [m]"),
+        };
+        let area = self.rect_pt(r);
+        if frame.show_grid {
+            self.ticks(cam, r, area, x_name, y_name);
+            self.scale_bar(cam, area);
+        }
+        if r.x > 0 {
+            // separator between side-by-side views
+            self.p.line_segment(
+                [area.left_top(), area.left_bottom()],
+                Stroke::new(1.0, c32(self.theme.axis)),
+            );
+        }
+        let last = scene.samples.len().checked_sub(1);
+        let sample = last.map(|l| scene.samples[frame.sample.min(l)]);
+        match r.kind {
+            ViewKind::World => {
+                if let Some(title) = &scene.title {
+                    self.text(
+                        area.center_top() + Vec2::new(0.0, 8.0),
+                        Align2::CENTER_TOP,
+                        title,
+                        FONT + 2.0,
+                        self.theme.text,
+                    );
+                }
+                if frame.show_legend {
+                    self.legend(area, scene);
+                }
+                if let Some(s) = sample {
+                    let inside = scene.set.contains(s.e, scene.rho);
+                    let txt = format!(
+                        "t = {:.2} s\n|NP| = {:.3} m\nN {} Ωρ",
+                        s.t,
+                        s.e[0].hypot(s.e[1]),
+                        if inside { "inside" } else { "outside" }
+                    );
+                    let tr = self.label(
+                        area.right_top() + Vec2::new(-10.0, 10.0),
+                        Align2::RIGHT_TOP,
+                        &txt,
+                        FONT + 1.0,
+                    );
+                    self.mode_chip(tr.left_bottom() + Vec2::new(0.0, 8.0), s.mode, tr.width());
+                }
+            }
+            ViewKind::Phase => {
+                self.text(
+                    area.center_top() + Vec2::new(0.0, 8.0),
+                    Align2::CENTER_TOP,
+                    "error phase plane (ẽx, ẽy), body frame",
+                    FONT + 1.0,
+                    self.theme.text,
+                );
+                if let Some(s) = sample {
+                    let txt = format!("ẽ = ({:+.3}, {:+.3}) m", s.e[0], s.e[1]);
+                    self.label(
+                        area.right_top() + Vec2::new(-10.0, 30.0),
+                        Align2::RIGHT_TOP,
+                        &txt,
+                        FONT,
+                    );
+                    if frame.layout == ViewLayout::Phase {
+                        self.mode_chip(area.right_top() + Vec2::new(-150.0, 52.0), s.mode, 140.0);
+                    }
+                }
+                let set = match scene.set {
+                    SwitchSet::Box => "Ωρ: |ẽx|, |ẽy| ≤ 1/ρ",
+                    SwitchSet::Disc => "Ωρ: |ẽ| ≤ 1/ρ",
+                };
+                self.label(
+                    area.left_top() + Vec2::new(10.0, 30.0),
+                    Align2::LEFT_TOP,
+                    &format!("{set},  1/ρ = {:.3} m", 1.0 / scene.rho),
+                    FONT,
+                );
+            }
+        }
+    }
+
+    fn mode_chip(&self, at: Pos2, mode: Mode, width: f32) {
+        let r = Rect::from_min_size(at, Vec2::new(width.max(60.0), 18.0));
+        self.p
+            .rect_filled(r.expand(3.0), 3.0, c32(self.theme.mode(mode)));
+        self.p.text(
+            r.center(),
+            Align2::CENTER_CENTER,
+            mode.label(),
+            FontId::proportional(FONT),
+            Color32::WHITE,
+        );
+    }
+
+    fn ticks(&self, cam: &Camera2d, r: &ViewRect, area: Rect, x_name: &str, y_name: &str) {
+        let (min, max) = cam.visible(r.size());
+        let (major, _) = grid_steps(cam.metres_per_px, 90.0 * f64::from(self.ppp));
+        let color = self.theme.text.mix(self.theme.background, 0.25);
+        for k in multiples(min.x, max.x, major) {
+            let x = k as f64 * major;
+            let at = self.pt_from_world(cam, r, DVec2::new(x, min.y));
+            if at.x < area.left() + 40.0 || at.x > area.right() - 50.0 {
+                continue;
+            }
+            self.text(
+                Pos2::new(at.x, area.bottom() - 4.0),
+                Align2::CENTER_BOTTOM,
+                &tick_label(k, major),
+                FONT - 1.0,
+                color,
+            );
+        }
+        for k in multiples(min.y, max.y, major) {
+            let y = k as f64 * major;
+            let at = self.pt_from_world(cam, r, DVec2::new(min.x, y));
+            if at.y > area.bottom() - 24.0 || at.y < area.top() + 24.0 {
+                continue;
+            }
+            self.text(
+                Pos2::new(area.left() + 4.0, at.y - 2.0),
+                Align2::LEFT_BOTTOM,
+                &tick_label(k, major),
+                FONT - 1.0,
+                color,
+            );
+        }
+        self.text(
+            Pos2::new(area.right() - 6.0, area.bottom() - 4.0),
+            Align2::RIGHT_BOTTOM,
+            x_name,
+            FONT - 1.0,
+            color,
+        );
+        self.text(
+            Pos2::new(area.left() + 4.0, area.top() + 6.0),
+            Align2::LEFT_TOP,
+            y_name,
+            FONT - 1.0,
+            color,
+        );
+    }
+
+    fn scale_bar(&self, cam: &Camera2d, area: Rect) {
+        let pt_per_m = 1.0 / (cam.metres_per_px * f64::from(self.ppp));
+        let len_m = nice_ceil(80.0 / pt_per_m);
+        let len_pt = (len_m * pt_per_m) as f32;
+        let right = Pos2::new(area.right() - 16.0, area.bottom() - 26.0);
+        let left = right - Vec2::new(len_pt, 0.0);
+        let ink = c32(self.theme.text);
+        let stroke = Stroke::new(2.0, ink);
+        self.p.rect_filled(
+            Rect::from_two_pos(left - Vec2::new(6.0, 18.0), right + Vec2::new(6.0, 6.0)),
+            3.0,
+            c32(self.theme.panel),
+        );
+        self.p.line_segment([left, right], stroke);
+        self.p.line_segment(
+            [left - Vec2::new(0.0, 4.0), left + Vec2::new(0.0, 4.0)],
+            stroke,
+        );
+        self.p.line_segment(
+            [right - Vec2::new(0.0, 4.0), right + Vec2::new(0.0, 4.0)],
+            stroke,
+        );
+        let label = if len_m >= 1.0 {
+            format!("{len_m} m")
+        } else if len_m >= 0.01 {
+            format!("{} cm", (len_m * 100.0).round())
+        } else {
+            format!("{} mm", (len_m * 1000.0).round())
+        };
+        self.text(
+            Pos2::new(0.5 * (left.x + right.x), left.y - 3.0),
+            Align2::CENTER_BOTTOM,
+            &label,
+            FONT - 1.0,
+            self.theme.text,
+        );
+    }
+
+    fn legend(&self, area: Rect, scene: &SceneInput) {
+        let t = self.theme;
+        let row = 17.0;
+        let set_name = match scene.set {
+            SwitchSet::Box => "Ωρ box around P (body axes)",
+            SwitchSet::Disc => "Ωρ disc around P",
+        };
+        let mut rows: Vec<(Swatch, String)> = vec![
+            (Swatch::Line(t.reference, 4.0), "reference path".into()),
+            (Swatch::Ring(t.p_marker), "reference point P".into()),
+            (Swatch::Line(t.m_trail, 1.5), "axle midpoint M".into()),
+        ];
+        for m in Mode::ALL {
+            rows.push((Swatch::Line(t.mode(m), 3.0), format!("N: {}", m.label())));
+        }
+        rows.push((Swatch::Box(t.set_inside), set_name.into()));
+        if scene.predicted.is_some() {
+            rows.push((Swatch::Line(t.predicted, 1.5), "predicted path".into()));
+        }
+        let origin = area.left_top() + Vec2::new(44.0, 10.0);
+        let width = rows
+            .iter()
+            .map(|(_, s)| {
+                self.p
+                    .layout_no_wrap(s.clone(), FontId::proportional(FONT), Color32::WHITE)
+                    .size()
+                    .x
+            })
+            .fold(0.0, f32::max)
+            + 34.0;
+        let panel = Rect::from_min_size(
+            origin,
+            Vec2::new(width + 8.0, row * rows.len() as f32 + 8.0),
+        );
+        self.p.rect(
+            panel,
+            4.0,
+            c32(t.panel),
+            Stroke::new(1.0, c32(t.grid_major)),
+            egui::StrokeKind::Inside,
+        );
+        for (j, (swatch, name)) in rows.iter().enumerate() {
+            let y = origin.y + 4.0 + row * (j as f32 + 0.5);
+            let x0 = origin.x + 8.0;
+            match swatch {
+                Swatch::Line(c, w) => {
+                    self.p.line_segment(
+                        [Pos2::new(x0, y), Pos2::new(x0 + 20.0, y)],
+                        Stroke::new(*w, c32(*c)),
+                    );
+                }
+                Swatch::Ring(c) => {
+                    self.p.circle(
+                        Pos2::new(x0 + 10.0, y),
+                        4.0,
+                        c32(t.background),
+                        Stroke::new(2.0, c32(*c)),
+                    );
+                }
+                Swatch::Box(c) => {
+                    let r = Rect::from_center_size(Pos2::new(x0 + 10.0, y), Vec2::splat(11.0));
+                    self.p.rect(
+                        r,
+                        0.0,
+                        c32(c.with_alpha(0.12)),
+                        Stroke::new(1.5, c32(*c)),
+                        egui::StrokeKind::Middle,
+                    );
+                }
+            }
+            self.text(
+                Pos2::new(x0 + 28.0, y),
+                Align2::LEFT_CENTER,
+                name,
+                FONT,
+                t.text,
+            );
+        }
+    }
+}
+
+enum Swatch {
+    Line(Rgba, f32),
+    Ring(Rgba),
+    Box(Rgba),
+}

@@ -1,0 +1,1105 @@
+//! The renderer: pipelines, scene buffers, per-frame draw list, egui overlay.
+
+use std::num::NonZeroU64;
+
+use glam::{DVec2, Mat4, Vec3};
+
+use super::frame::{view_rects, FrameState, ViewKind, ViewRect};
+use super::gpu::{DrawUniform, GpuTrail, GrowBuffer, UNIFORM_SLOT};
+use super::grid::{grid_steps, multiples};
+use super::lod::{LinePoint, LodTrail};
+use super::overlay::Overlay;
+use super::scene::{SceneInput, SwitchSet, TrailSample};
+use super::theme::{Rgba, Theme};
+
+const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
+const FILL_WGSL: &str = include_str!("../../shaders/fill.wgsl");
+
+/// Most draws in one frame (size of the uniform ring).
+const MAX_DRAWS: usize = 128;
+/// Raw samples per LOD chunk.
+const LOD_CHUNK: usize = 1024;
+/// Number of LOD levels.
+const LOD_LEVELS: usize = 14;
+/// Simplification tolerance allowed when drawing, in pixels.
+const LOD_TOLERANCE_PX: f64 = 0.25;
+/// Segments used for circles.
+const CIRCLE_SEGMENTS: usize = 96;
+
+/// Which trail of the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Trail {
+    M = 0,
+    N = 1,
+    P = 2,
+    Error = 3,
+}
+
+/// A vertex buffer a draw reads from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Source {
+    /// Per-frame line points (grid, markers, link).
+    ScratchLines,
+    /// Raw samples of a trail.
+    TrailRaw(Trail),
+    /// A simplified level of a trail.
+    TrailLevel(Trail, usize),
+    /// The reference path.
+    Reference,
+    /// The predicted path.
+    Predicted,
+    /// A static line mesh.
+    StaticLines(StaticMesh),
+    /// A static fill mesh.
+    StaticFill(StaticMesh),
+}
+
+/// Static meshes in unit sizes, placed by a model matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum StaticMesh {
+    /// Square `[-1, 1]²` (outline or fill).
+    Square = 0,
+    /// Unit circle / disc.
+    Circle = 1,
+    /// Robot chassis (robot width 1, body frame).
+    Chassis = 2,
+    /// Robot wheels (fill only).
+    Wheels = 3,
+    /// Heading arrow (fill only).
+    Arrow = 4,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct DrawCmd {
+    view: usize,
+    uniform: u32,
+    source: Source,
+    fill: bool,
+    first: u32,
+    count: u32,
+}
+
+struct GpuScene {
+    input: SceneInput,
+    /// World positions are uploaded relative to this point (f32 precision).
+    origin: DVec2,
+    trails: Vec<GpuTrail>,
+    reference: GrowBuffer,
+    reference_len: u32,
+    predicted: Option<(GrowBuffer, u32)>,
+}
+
+struct StaticBuffers {
+    lines: Vec<(wgpu::Buffer, u32)>,
+    fills: Vec<(wgpu::Buffer, u32)>,
+}
+
+/// Renders a [`SceneInput`] into any colour target (window surface or offscreen texture).
+///
+/// Usage per frame: [`Renderer::prepare`] then [`Renderer::render`]. Set the scene
+/// once with [`Renderer::set_scene`]; grow it with [`Renderer::append_samples`].
+pub struct Renderer {
+    target_format: wgpu::TextureFormat,
+    sample_count: u32,
+    line_pipeline: wgpu::RenderPipeline,
+    fill_pipeline: wgpu::RenderPipeline,
+    uniform_buffer: wgpu::Buffer,
+    uniform_bind_group: wgpu::BindGroup,
+    msaa: Option<(wgpu::Texture, wgpu::TextureView, [u32; 2])>,
+    statics: StaticBuffers,
+    scratch: GrowBuffer,
+    scene: Option<GpuScene>,
+    // Per-frame state built by `prepare`.
+    draws: Vec<DrawCmd>,
+    uniforms: Vec<DrawUniform>,
+    rects: Vec<ViewRect>,
+    clear: wgpu::Color,
+    size_px: [u32; 2],
+    overlay: Overlay,
+    /// Number of segment instances drawn in the last prepared frame (for LOD checks).
+    pub last_instances: u32,
+}
+
+impl Renderer {
+    /// Creates pipelines for `target_format` with `sample_count` MSAA samples
+    /// (1 disables MSAA; lines are anti-aliased analytically either way).
+    pub fn new(
+        device: &wgpu::Device,
+        _queue: &wgpu::Queue,
+        target_format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        let sample_count = sample_count.max(1);
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("intertrack draw uniforms"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: NonZeroU64::new(std::mem::size_of::<DrawUniform>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let uniform_buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("intertrack draw uniforms"),
+            size: UNIFORM_SLOT * MAX_DRAWS as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let uniform_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("intertrack draw uniforms"),
+            layout: &bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &uniform_buffer,
+                    offset: 0,
+                    size: NonZeroU64::new(std::mem::size_of::<DrawUniform>() as u64),
+                }),
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("intertrack"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let line_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("line.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(LINE_WGSL.into()),
+        });
+        let fill_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("fill.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(FILL_WGSL.into()),
+        });
+        let point_stride = std::mem::size_of::<LinePoint>() as u64;
+        let this_point = [
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32x2,
+                offset: 0,
+                shader_location: 0,
+            },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Uint32,
+                offset: 8,
+                shader_location: 1,
+            },
+        ];
+        let next_point = [wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x2,
+            offset: 0,
+            shader_location: 2,
+        }];
+        let line_buffers = [
+            Some(wgpu::VertexBufferLayout {
+                array_stride: point_stride,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &this_point,
+            }),
+            Some(wgpu::VertexBufferLayout {
+                array_stride: point_stride,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &next_point,
+            }),
+        ];
+        let fill_attr = [wgpu::VertexAttribute {
+            format: wgpu::VertexFormat::Float32x2,
+            offset: 0,
+            shader_location: 0,
+        }];
+        let fill_buffers = [Some(wgpu::VertexBufferLayout {
+            array_stride: 8,
+            step_mode: wgpu::VertexStepMode::Vertex,
+            attributes: &fill_attr,
+        })];
+        let targets = [Some(wgpu::ColorTargetState {
+            format: target_format,
+            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+            write_mask: wgpu::ColorWrites::ALL,
+        })];
+        let make =
+            |label, module: &wgpu::ShaderModule, buffers: &[Option<wgpu::VertexBufferLayout>]| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&layout),
+                    vertex: wgpu::VertexState {
+                        module,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers,
+                    },
+                    primitive: wgpu::PrimitiveState::default(),
+                    depth_stencil: None,
+                    multisample: wgpu::MultisampleState {
+                        count: sample_count,
+                        ..Default::default()
+                    },
+                    fragment: Some(wgpu::FragmentState {
+                        module,
+                        entry_point: Some("fs_main"),
+                        compilation_options: Default::default(),
+                        targets: &targets,
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        let line_pipeline = make("intertrack lines", &line_module, &line_buffers);
+        let fill_pipeline = make("intertrack fills", &fill_module, &fill_buffers);
+
+        Renderer {
+            target_format,
+            sample_count,
+            line_pipeline,
+            fill_pipeline,
+            uniform_buffer,
+            uniform_bind_group,
+            msaa: None,
+            statics: StaticBuffers::new(device),
+            scratch: GrowBuffer::new(device, "intertrack scratch lines", 64 * 1024),
+            scene: None,
+            draws: Vec::new(),
+            uniforms: Vec::new(),
+            rects: Vec::new(),
+            clear: wgpu::Color::WHITE,
+            size_px: [1, 1],
+            overlay: Overlay::new(device, target_format, sample_count),
+            last_instances: 0,
+        }
+    }
+
+    /// Colour format this renderer draws into.
+    pub fn target_format(&self) -> wgpu::TextureFormat {
+        self.target_format
+    }
+
+    /// MSAA sample count.
+    pub fn sample_count(&self) -> u32 {
+        self.sample_count
+    }
+
+    /// Replaces the scene: uploads trails, reference and predicted paths once.
+    pub fn set_scene(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, scene: &SceneInput) {
+        let (min, max) = scene.world_bounds();
+        let origin = DVec2::new(0.5 * (min[0] + max[0]), 0.5 * (min[1] + max[1]));
+        let world_extent = (max[0] - min[0]).max(max[1] - min[1]).max(1e-6);
+        let (pmin, pmax) = scene.phase_bounds();
+        let phase_extent = (pmax[0] - pmin[0]).max(pmax[1] - pmin[1]).max(1e-9);
+        let rel = |q: [f64; 2]| [(q[0] - origin.x) as f32, (q[1] - origin.y) as f32];
+        let mut trails = Vec::with_capacity(4);
+        for trail in [Trail::M, Trail::N, Trail::P, Trail::Error] {
+            let extent = if trail == Trail::Error {
+                phase_extent
+            } else {
+                world_extent
+            };
+            let mut lod = LodTrail::new((extent * 2f64.powi(-16)) as f32, LOD_LEVELS, LOD_CHUNK);
+            lod.extend(scene.samples.iter().map(|s| trail_point(trail, s, &rel)));
+            trails.push(GpuTrail::new(device, queue, lod));
+        }
+        let polyline = |pts: &[[f64; 2]], label| {
+            let points: Vec<LinePoint> = pts.iter().map(|&q| LinePoint::new(rel(q), 0)).collect();
+            let mut buf = GrowBuffer::new(device, label, (points.len() as u64 + 1) * 16);
+            buf.sync(device, queue, bytemuck::cast_slice(&points), true);
+            (buf, points.len().saturating_sub(1) as u32)
+        };
+        let (reference, reference_len) = polyline(&scene.reference_path, "reference path");
+        let predicted = scene
+            .predicted
+            .as_ref()
+            .map(|p| polyline(p, "predicted path"));
+        self.scene = Some(GpuScene {
+            input: scene.clone(),
+            origin,
+            trails,
+            reference,
+            reference_len,
+            predicted,
+        });
+    }
+
+    /// Appends samples to the current scene (live use). Only the new data is
+    /// uploaded; simplified levels are extended chunk by chunk.
+    pub fn append_samples(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        samples: &[TrailSample],
+    ) {
+        let Some(scene) = &mut self.scene else {
+            return;
+        };
+        let origin = scene.origin;
+        let rel = |q: [f64; 2]| [(q[0] - origin.x) as f32, (q[1] - origin.y) as f32];
+        for (trail, gpu) in [Trail::M, Trail::N, Trail::P, Trail::Error]
+            .into_iter()
+            .zip(&mut scene.trails)
+        {
+            gpu.extend(
+                device,
+                queue,
+                samples.iter().map(|s| trail_point(trail, s, &rel)),
+            );
+        }
+        scene.input.samples.extend_from_slice(samples);
+    }
+
+    /// The scene as last set (plus appended samples), if any.
+    pub fn scene(&self) -> Option<&SceneInput> {
+        self.scene.as_ref().map(|s| &s.input)
+    }
+
+    /// Builds the draw list and overlay for `frame` and uploads per-frame data.
+    pub fn prepare(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, frame: &FrameState) {
+        self.draws.clear();
+        self.uniforms.clear();
+        self.size_px = [frame.size_px[0].max(1), frame.size_px[1].max(1)];
+        self.rects = view_rects(frame.layout, self.size_px);
+        let srgb = self.target_format.is_srgb();
+        let theme = &frame.theme;
+        let bg = color_in(theme.background, srgb);
+        self.clear = wgpu::Color {
+            r: f64::from(bg[0]),
+            g: f64::from(bg[1]),
+            b: f64::from(bg[2]),
+            a: 1.0,
+        };
+        self.ensure_msaa(device);
+
+        let mut scratch: Vec<LinePoint> = Vec::new();
+        let mut instances = 0;
+        if let Some(scene) = &self.scene {
+            let mut b = DrawBuilder {
+                draws: &mut self.draws,
+                uniforms: &mut self.uniforms,
+                scratch: &mut scratch,
+                srgb,
+                scale: frame.scale,
+                theme,
+                palette: theme.modes.map(|c| color_in(c, srgb)),
+            };
+            for (view, rect) in self.rects.iter().enumerate() {
+                match rect.kind {
+                    ViewKind::World => b.world_view(view, rect, scene, frame),
+                    ViewKind::Phase => b.phase_view(view, rect, scene, frame),
+                }
+            }
+            instances = self.draws.iter().filter(|d| !d.fill).map(|d| d.count).sum();
+        }
+        self.last_instances = instances;
+        self.scratch
+            .sync(device, queue, bytemuck::cast_slice(&scratch), true);
+        if !self.uniforms.is_empty() {
+            let mut bytes = vec![0u8; self.uniforms.len() * UNIFORM_SLOT as usize];
+            for (j, u) in self.uniforms.iter().enumerate() {
+                let at = j * UNIFORM_SLOT as usize;
+                bytes[at..at + std::mem::size_of::<DrawUniform>()]
+                    .copy_from_slice(bytemuck::bytes_of(u));
+            }
+            queue.write_buffer(&self.uniform_buffer, 0, &bytes);
+        }
+        let scene_input = self.scene.as_ref().map(|s| &s.input);
+        self.overlay
+            .prepare(device, queue, frame, &self.rects, scene_input);
+    }
+
+    fn ensure_msaa(&mut self, device: &wgpu::Device) {
+        if self.sample_count <= 1 {
+            self.msaa = None;
+            return;
+        }
+        if matches!(&self.msaa, Some((_, _, size)) if *size == self.size_px) {
+            return;
+        }
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("intertrack msaa"),
+            size: wgpu::Extent3d {
+                width: self.size_px[0],
+                height: self.size_px[1],
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: self.sample_count,
+            dimension: wgpu::TextureDimension::D2,
+            format: self.target_format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        self.msaa = Some((texture, view, self.size_px));
+    }
+
+    /// Records the prepared frame into `encoder`, drawing into `target`
+    /// (a view of a texture of the size given to [`Renderer::prepare`]).
+    pub fn encode(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+    ) -> Vec<wgpu::CommandBuffer> {
+        let extra = self.overlay.update_buffers(device, queue, encoder);
+        let (view, resolve_target) = match &self.msaa {
+            Some((_, msaa_view, _)) => (msaa_view, Some(target)),
+            None => (target, None),
+        };
+        let mut pass = encoder
+            .begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("intertrack scene"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view,
+                    depth_slice: None,
+                    resolve_target,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(self.clear),
+                        store: if resolve_target.is_some() {
+                            wgpu::StoreOp::Discard
+                        } else {
+                            wgpu::StoreOp::Store
+                        },
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            })
+            .forget_lifetime();
+        if let Some(scene) = &self.scene {
+            pass.set_bind_group(0, &self.uniform_bind_group, &[0]);
+            for cmd in &self.draws {
+                if cmd.count == 0 {
+                    continue;
+                }
+                let rect = self.rects[cmd.view];
+                pass.set_viewport(
+                    rect.x as f32,
+                    rect.y as f32,
+                    rect.w as f32,
+                    rect.h as f32,
+                    0.0,
+                    1.0,
+                );
+                pass.set_scissor_rect(rect.x, rect.y, rect.w, rect.h);
+                let offset = (u64::from(cmd.uniform) * UNIFORM_SLOT) as u32;
+                pass.set_bind_group(0, &self.uniform_bind_group, &[offset]);
+                let Some(buffer) = source_buffer(scene, &self.statics, &self.scratch, cmd.source)
+                else {
+                    continue;
+                };
+                if cmd.fill {
+                    pass.set_pipeline(&self.fill_pipeline);
+                    pass.set_vertex_buffer(0, buffer.slice(..));
+                    pass.draw(cmd.first..cmd.first + cmd.count, 0..1);
+                } else {
+                    pass.set_pipeline(&self.line_pipeline);
+                    pass.set_vertex_buffer(0, buffer.slice(..));
+                    pass.set_vertex_buffer(1, buffer.slice(16..));
+                    pass.draw(0..6, cmd.first..cmd.first + cmd.count);
+                }
+            }
+        }
+        pass.set_viewport(
+            0.0,
+            0.0,
+            self.size_px[0] as f32,
+            self.size_px[1] as f32,
+            0.0,
+            1.0,
+        );
+        pass.set_scissor_rect(0, 0, self.size_px[0], self.size_px[1]);
+        self.overlay.render(&mut pass);
+        drop(pass);
+        extra
+    }
+
+    /// Records and submits the prepared frame, drawing into `target`.
+    pub fn render(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target: &wgpu::TextureView,
+    ) {
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("intertrack frame"),
+        });
+        let extra = self.encode(device, queue, &mut encoder, target);
+        queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
+        self.finish_frame();
+    }
+
+    /// Frees egui textures released by the last frame. [`Renderer::render`] calls
+    /// this; call it yourself after submitting when you use [`Renderer::encode`].
+    pub fn finish_frame(&mut self) {
+        self.overlay.free_textures();
+    }
+}
+
+fn trail_point(trail: Trail, s: &TrailSample, rel: &impl Fn([f64; 2]) -> [f32; 2]) -> LinePoint {
+    match trail {
+        Trail::M => LinePoint::new(rel(s.m), 0),
+        Trail::N => LinePoint::new(rel(s.n), s.mode.index()),
+        Trail::P => LinePoint::new(rel(s.p), 0),
+        Trail::Error => LinePoint::new([s.e[0] as f32, s.e[1] as f32], s.mode.index()),
+    }
+}
+
+/// `c` in the target's colour space (linear for sRGB formats).
+fn color_in(c: Rgba, srgb: bool) -> [f32; 4] {
+    if srgb {
+        c.to_linear()
+    } else {
+        c.0
+    }
+}
+
+fn source_buffer<'a>(
+    scene: &'a GpuScene,
+    statics: &'a StaticBuffers,
+    scratch: &'a GrowBuffer,
+    source: Source,
+) -> Option<&'a wgpu::Buffer> {
+    Some(match source {
+        Source::ScratchLines => &scratch.buffer,
+        Source::TrailRaw(t) => &scene.trails[t as usize].raw.buffer,
+        Source::TrailLevel(t, k) => &scene.trails[t as usize].levels.get(k)?.buffer,
+        Source::Reference => &scene.reference.buffer,
+        Source::Predicted => &scene.predicted.as_ref()?.0.buffer,
+        Source::StaticLines(m) => &statics.lines.get(m as usize)?.0,
+        Source::StaticFill(m) => &statics.fills.get(m as usize)?.0,
+    })
+}
+
+impl StaticBuffers {
+    fn new(device: &wgpu::Device) -> Self {
+        use wgpu::util::DeviceExt;
+        let circle: Vec<[f32; 2]> = (0..=CIRCLE_SEGMENTS)
+            .map(|j| {
+                let a = j as f32 / CIRCLE_SEGMENTS as f32 * std::f32::consts::TAU;
+                [a.cos(), a.sin()]
+            })
+            .collect();
+        let square = vec![
+            [-1.0, -1.0],
+            [1.0, -1.0],
+            [1.0, 1.0],
+            [-1.0, 1.0],
+            [-1.0, -1.0],
+        ];
+        let chassis = rect_outline(CHASSIS);
+        let line_meshes: [Vec<[f32; 2]>; 3] = [square.clone(), circle.clone(), chassis];
+        let mut wheels = rect_fill(WHEEL_LEFT);
+        wheels.extend(rect_fill(WHEEL_RIGHT));
+        let disc: Vec<[f32; 2]> = (0..CIRCLE_SEGMENTS)
+            .flat_map(|j| [[0.0, 0.0], circle[j], circle[j + 1]])
+            .collect();
+        let fill_meshes: [Vec<[f32; 2]>; 5] = [
+            rect_fill([-1.0, -1.0, 1.0, 1.0]),
+            disc,
+            rect_fill(CHASSIS),
+            wheels,
+            vec![[0.78, 0.0], [0.48, 0.17], [0.48, -0.17]],
+        ];
+        let lines = line_meshes
+            .iter()
+            .map(|pts| {
+                let mut points: Vec<LinePoint> =
+                    pts.iter().map(|&p| LinePoint::new(p, 0)).collect();
+                points.push(LinePoint::pen_up(pts[pts.len() - 1])); // spare for offset binding
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("intertrack static lines"),
+                    contents: bytemuck::cast_slice(&points),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+                (buffer, (pts.len() - 1) as u32)
+            })
+            .collect();
+        let fills = fill_meshes
+            .iter()
+            .map(|pts| {
+                let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some("intertrack static fill"),
+                    contents: bytemuck::cast_slice(pts),
+                    usage: wgpu::BufferUsages::VERTEX,
+                });
+                (buffer, pts.len() as u32)
+            })
+            .collect();
+        StaticBuffers { lines, fills }
+    }
+}
+
+// Robot geometry in the body frame, in units of the robot (wheel-track) width.
+// M (axle midpoint) is the origin, x forward.
+/// Chassis `[x0, y0, x1, y1]`.
+const CHASSIS: [f32; 4] = [-0.32, -0.38, 0.82, 0.38];
+const WHEEL_LEFT: [f32; 4] = [-0.24, 0.41, 0.24, 0.56];
+const WHEEL_RIGHT: [f32; 4] = [-0.24, -0.56, 0.24, -0.41];
+
+fn rect_outline(r: [f32; 4]) -> Vec<[f32; 2]> {
+    vec![
+        [r[0], r[1]],
+        [r[2], r[1]],
+        [r[2], r[3]],
+        [r[0], r[3]],
+        [r[0], r[1]],
+    ]
+}
+
+fn rect_fill(r: [f32; 4]) -> Vec<[f32; 2]> {
+    vec![
+        [r[0], r[1]],
+        [r[2], r[1]],
+        [r[2], r[3]],
+        [r[0], r[1]],
+        [r[2], r[3]],
+        [r[0], r[3]],
+    ]
+}
+
+/// Collects draws and their uniforms for one frame.
+struct DrawBuilder<'a> {
+    draws: &'a mut Vec<DrawCmd>,
+    uniforms: &'a mut Vec<DrawUniform>,
+    scratch: &'a mut Vec<LinePoint>,
+    srgb: bool,
+    scale: f32,
+    theme: &'a Theme,
+    palette: [[f32; 4]; 4],
+}
+
+/// Line widths in points.
+mod width {
+    pub const GRID_MINOR: f32 = 1.0;
+    pub const GRID_MAJOR: f32 = 1.0;
+    pub const AXIS: f32 = 1.25;
+    pub const REFERENCE: f32 = 4.0;
+    pub const PREDICTED: f32 = 1.5;
+    pub const P_TRAIL: f32 = 1.25;
+    pub const M_TRAIL: f32 = 1.25;
+    pub const N_TRAIL: f32 = 2.5;
+    pub const SET: f32 = 1.5;
+    pub const ROBOT: f32 = 1.5;
+}
+
+impl DrawBuilder<'_> {
+    fn push(
+        &mut self,
+        view: usize,
+        source: Source,
+        fill: bool,
+        first: u32,
+        count: u32,
+        mut uniform: DrawUniform,
+    ) {
+        if count == 0 || self.uniforms.len() >= MAX_DRAWS {
+            return;
+        }
+        uniform.palette = self.palette;
+        self.uniforms.push(uniform);
+        self.draws.push(DrawCmd {
+            view,
+            uniform: (self.uniforms.len() - 1) as u32,
+            source,
+            fill,
+            first,
+            count,
+        });
+    }
+
+    fn uniform(
+        &self,
+        clip_from_local: Mat4,
+        color: Rgba,
+        width_pt: f32,
+        rect: &ViewRect,
+    ) -> DrawUniform {
+        DrawUniform::new(
+            clip_from_local,
+            color_in(color, self.srgb),
+            [rect.w as f32, rect.h as f32],
+            width_pt * self.scale,
+        )
+    }
+
+    /// Adds scratch line points and a draw for them.
+    fn scratch_lines(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        clip_from_local: Mat4,
+        color: Rgba,
+        width_pt: f32,
+        points: impl IntoIterator<Item = LinePoint>,
+    ) {
+        let first = self.scratch.len() as u32;
+        self.scratch.extend(points);
+        let n = self.scratch.len() as u32 - first;
+        if n < 2 {
+            return;
+        }
+        let u = self.uniform(clip_from_local, color, width_pt, rect);
+        self.push(view, Source::ScratchLines, false, first, n - 1, u);
+    }
+
+    /// A disc marker of diameter `size_pt` at `at` (local coordinates).
+    fn marker(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        clip: Mat4,
+        at: [f32; 2],
+        color: Rgba,
+        size_pt: f32,
+    ) {
+        // A zero-length segment is a disc of diameter `size_pt`.
+        let p = LinePoint::new(at, 0);
+        self.scratch_lines(view, rect, clip, color, size_pt, [p, p]);
+    }
+
+    fn grid(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        cam: &super::Camera2d,
+        origin: DVec2,
+        clip: Mat4,
+    ) {
+        let (min, max) = cam.visible(rect.size());
+        let (major, minor) = grid_steps(cam.metres_per_px, 90.0 * f64::from(self.scale));
+        let rel = |x: f64, y: f64| [(x - origin.x) as f32, (y - origin.y) as f32];
+        let lines = |step: f64, skip_major: bool| {
+            let mut pts = Vec::new();
+            for k in multiples(min.x, max.x, step) {
+                let x = k as f64 * step;
+                if skip_major && is_multiple(x, major) {
+                    continue;
+                }
+                pts.push(LinePoint::new(rel(x, min.y), 0));
+                pts.push(LinePoint::pen_up(rel(x, max.y)));
+            }
+            for k in multiples(min.y, max.y, step) {
+                let y = k as f64 * step;
+                if skip_major && is_multiple(y, major) {
+                    continue;
+                }
+                pts.push(LinePoint::new(rel(min.x, y), 0));
+                pts.push(LinePoint::pen_up(rel(max.x, y)));
+            }
+            pts
+        };
+        if minor / cam.metres_per_px >= 8.0 * f64::from(self.scale) {
+            let pts = lines(minor, true);
+            self.scratch_lines(
+                view,
+                rect,
+                clip,
+                self.theme.grid_minor,
+                width::GRID_MINOR,
+                pts,
+            );
+        }
+        let pts = lines(major, false);
+        self.scratch_lines(
+            view,
+            rect,
+            clip,
+            self.theme.grid_major,
+            width::GRID_MAJOR,
+            pts,
+        );
+        // Axes through the origin when visible.
+        let mut axes = Vec::new();
+        if min.x <= 0.0 && max.x >= 0.0 {
+            axes.push(LinePoint::new(rel(0.0, min.y), 0));
+            axes.push(LinePoint::pen_up(rel(0.0, max.y)));
+        }
+        if min.y <= 0.0 && max.y >= 0.0 {
+            axes.push(LinePoint::new(rel(min.x, 0.0), 0));
+            axes.push(LinePoint::pen_up(rel(max.x, 0.0)));
+        }
+        self.scratch_lines(view, rect, clip, self.theme.axis, width::AXIS, axes);
+    }
+
+    /// Draws the prefix `0..=upto` of a trail with the coarsest adequate LOD.
+    fn trail(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        scene: &GpuScene,
+        trail: Trail,
+        upto: usize,
+        metres_per_px: f64,
+        mut u: DrawUniform,
+    ) {
+        let gpu = &scene.trails[trail as usize];
+        if matches!(trail, Trail::N | Trail::Error) {
+            u.use_palette = 1;
+        }
+        let prefix = gpu
+            .lod
+            .prefix(upto, (LOD_TOLERANCE_PX * metres_per_px) as f32);
+        if let Some(k) = prefix.level {
+            let r = prefix.level_segments;
+            self.push(
+                view,
+                Source::TrailLevel(trail, k),
+                false,
+                r.first,
+                r.count,
+                u,
+            );
+        }
+        let r = prefix.raw_segments;
+        self.push(view, Source::TrailRaw(trail), false, r.first, r.count, u);
+    }
+
+    fn world_view(&mut self, view: usize, rect: &ViewRect, scene: &GpuScene, frame: &FrameState) {
+        let theme = self.theme;
+        let cam = &frame.world_camera;
+        let clip_from_world = cam.clip_from_world_relative(scene.origin, rect.size());
+        if frame.show_grid {
+            self.grid(view, rect, cam, scene.origin, clip_from_world);
+        }
+        let u = self.uniform(clip_from_world, theme.reference, width::REFERENCE, rect);
+        self.push(view, Source::Reference, false, 0, scene.reference_len, u);
+        if frame.show_predicted {
+            if let Some((_, n)) = &scene.predicted {
+                let u = self.uniform(clip_from_world, theme.predicted, width::PREDICTED, rect);
+                self.push(view, Source::Predicted, false, 0, *n, u);
+            }
+        }
+        let samples = &scene.input.samples;
+        let Some(upto) = samples
+            .len()
+            .checked_sub(1)
+            .map(|last| frame.sample.min(last))
+        else {
+            return;
+        };
+        let s = samples[upto];
+        let rel = |q: [f64; 2]| {
+            Vec3::new(
+                (q[0] - scene.origin.x) as f32,
+                (q[1] - scene.origin.y) as f32,
+                0.0,
+            )
+        };
+        let inside = scene.input.set.contains(s.e, scene.input.rho);
+        let set_color = if inside {
+            theme.set_inside
+        } else {
+            theme.set_outside
+        };
+
+        // Ωρ around P, axes of the body frame.
+        let half_side = (1.0 / scene.input.rho.max(1e-12)) as f32;
+        let world_from_set = Mat4::from_translation(rel(s.p))
+            * Mat4::from_rotation_z(s.theta as f32)
+            * Mat4::from_scale(Vec3::new(half_side, half_side, 1.0));
+        let clip_from_set = clip_from_world * world_from_set;
+        let mesh = match scene.input.set {
+            SwitchSet::Box => StaticMesh::Square,
+            SwitchSet::Disc => StaticMesh::Circle,
+        };
+        self.fill_mesh(view, rect, clip_from_set, mesh, set_color.with_alpha(0.12));
+        self.line_mesh(view, rect, clip_from_set, mesh, set_color, width::SET);
+
+        // Trails up to now.
+        let mpp = cam.metres_per_px;
+        let u = self.uniform(clip_from_world, theme.p_trail, width::P_TRAIL, rect);
+        self.trail(view, rect, scene, Trail::P, upto, mpp, u);
+        let u = self.uniform(clip_from_world, theme.m_trail, width::M_TRAIL, rect);
+        self.trail(view, rect, scene, Trail::M, upto, mpp, u);
+        let u = self.uniform(clip_from_world, theme.text, width::N_TRAIL, rect);
+        self.trail(view, rect, scene, Trail::N, upto, mpp, u);
+
+        // Robot, to scale, in the body frame.
+        let w = scene.input.drawn_robot_width() as f32;
+        let world_from_body = Mat4::from_translation(rel(s.m))
+            * Mat4::from_rotation_z(s.theta as f32)
+            * Mat4::from_scale(Vec3::new(w, w, 1.0));
+        let clip_from_body = clip_from_world * world_from_body;
+        self.fill_mesh(
+            view,
+            rect,
+            clip_from_body,
+            StaticMesh::Chassis,
+            theme.chassis_fill,
+        );
+        self.line_mesh(
+            view,
+            rect,
+            clip_from_body,
+            StaticMesh::Chassis,
+            theme.chassis_line,
+            width::ROBOT,
+        );
+        self.fill_mesh(
+            view,
+            rect,
+            clip_from_body,
+            StaticMesh::Wheels,
+            theme.chassis_line,
+        );
+        self.fill_mesh(
+            view,
+            rect,
+            clip_from_body,
+            StaticMesh::Arrow,
+            theme.chassis_line,
+        );
+
+        // Rigid link M → N, with M, N and P marked.
+        let (m, n, p) = (rel(s.m), rel(s.n), rel(s.p));
+        self.scratch_lines(
+            view,
+            rect,
+            clip_from_world,
+            theme.chassis_line,
+            width::ROBOT,
+            [LinePoint::new([m.x, m.y], 0), LinePoint::new([n.x, n.y], 0)],
+        );
+        self.marker(
+            view,
+            rect,
+            clip_from_world,
+            [m.x, m.y],
+            theme.chassis_line,
+            5.0,
+        );
+        self.marker(
+            view,
+            rect,
+            clip_from_world,
+            [n.x, n.y],
+            theme.chassis_line,
+            10.0,
+        );
+        self.marker(
+            view,
+            rect,
+            clip_from_world,
+            [n.x, n.y],
+            theme.mode(s.mode),
+            6.5,
+        );
+        self.marker(
+            view,
+            rect,
+            clip_from_world,
+            [p.x, p.y],
+            theme.p_marker,
+            10.0,
+        );
+        self.marker(
+            view,
+            rect,
+            clip_from_world,
+            [p.x, p.y],
+            theme.background,
+            6.0,
+        );
+        self.marker(view, rect, clip_from_world, [p.x, p.y], theme.p_marker, 2.5);
+    }
+
+    fn phase_view(&mut self, view: usize, rect: &ViewRect, scene: &GpuScene, frame: &FrameState) {
+        let theme = self.theme;
+        let cam = &frame.phase_camera;
+        let clip_from_error = cam.clip_from_world_relative(DVec2::ZERO, rect.size());
+        if frame.show_grid {
+            self.grid(view, rect, cam, DVec2::ZERO, clip_from_error);
+        }
+        let samples = &scene.input.samples;
+        let upto = samples
+            .len()
+            .checked_sub(1)
+            .map(|last| frame.sample.min(last));
+        let inside = upto.is_some_and(|j| scene.input.set.contains(samples[j].e, scene.input.rho));
+        let set_color = if inside {
+            theme.set_inside
+        } else {
+            theme.set_outside
+        };
+        let r = (1.0 / scene.input.rho.max(1e-12)) as f32;
+        let error_from_set = Mat4::from_scale(Vec3::new(r, r, 1.0));
+        let clip_from_set = clip_from_error * error_from_set;
+        let (filled, other) = match scene.input.set {
+            SwitchSet::Box => (StaticMesh::Square, StaticMesh::Circle),
+            SwitchSet::Disc => (StaticMesh::Circle, StaticMesh::Square),
+        };
+        self.fill_mesh(
+            view,
+            rect,
+            clip_from_set,
+            filled,
+            set_color.with_alpha(0.12),
+        );
+        self.line_mesh(view, rect, clip_from_set, other, theme.axis, 1.0);
+        self.line_mesh(view, rect, clip_from_set, filled, set_color, width::SET);
+        let Some(upto) = upto else {
+            return;
+        };
+        let u = self.uniform(clip_from_error, theme.text, 2.0, rect);
+        self.trail(view, rect, scene, Trail::Error, upto, cam.metres_per_px, u);
+        let e = samples[upto].e;
+        let at = [e[0] as f32, e[1] as f32];
+        self.marker(view, rect, clip_from_error, at, theme.chassis_line, 10.0);
+        self.marker(
+            view,
+            rect,
+            clip_from_error,
+            at,
+            theme.mode(samples[upto].mode),
+            6.5,
+        );
+    }
+
+    fn fill_mesh(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        clip: Mat4,
+        mesh: StaticMesh,
+        color: Rgba,
+    ) {
+        let count = match mesh {
+            StaticMesh::Square | StaticMesh::Chassis | StaticMesh::Arrow => {
+                if mesh == StaticMesh::Arrow {
+                    3
+                } else {
+                    6
+                }
+            }
+            StaticMesh::Wheels => 12,
+            StaticMesh::Circle => (CIRCLE_SEGMENTS * 3) as u32,
+        };
+        let u = self.uniform(clip, color, 0.0, rect);
+        self.push(view, Source::StaticFill(mesh), true, 0, count, u);
+    }
+
+    fn line_mesh(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        clip: Mat4,
+        mesh: StaticMesh,
+        color: Rgba,
+        width_pt: f32,
+    ) {
+        let count = match mesh {
+            StaticMesh::Square | StaticMesh::Chassis => 4,
+            StaticMesh::Circle => CIRCLE_SEGMENTS as u32,
+            StaticMesh::Wheels | StaticMesh::Arrow => 0,
+        };
+        let u = self.uniform(clip, color, width_pt, rect);
+        self.push(view, Source::StaticLines(mesh), false, 0, count, u);
+    }
+}
+
+fn is_multiple(x: f64, step: f64) -> bool {
+    let k = x / step;
+    (k - k.round()).abs() < 1e-6
+}

@@ -1,0 +1,74 @@
+//! Renders the synthetic demo scene headless and writes PNGs to `target/render_smoke/`.
+
+use std::path::PathBuf;
+
+use intertrack::render::demo::{demo_scene, DemoParams};
+use intertrack::render::encode::write_png;
+use intertrack::render::{FrameState, OffscreenRenderer, RenderError, Theme, ViewLayout};
+
+fn out_dir() -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/render_smoke");
+    std::fs::create_dir_all(&dir).expect("create target/render_smoke");
+    dir
+}
+
+/// Headless renderer, or `None` (test skipped with a message) when no adapter exists.
+fn offscreen(scene: &intertrack::render::SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
+    match OffscreenRenderer::new(scene, w, h) {
+        Ok(r) => Some(r),
+        Err(e @ RenderError::NoAdapter(_)) => {
+            eprintln!("skipping: {e}");
+            None
+        }
+        Err(e) => panic!("{e}"),
+    }
+}
+
+#[test]
+fn smoke_480x270_and_odd_width() {
+    let scene = demo_scene(&DemoParams::default());
+    let t_index = scene.samples.len() * 2 / 3;
+    for (w, h) in [(480, 270), (481, 271)] {
+        let Some(mut off) = offscreen(&scene, w, h) else {
+            return;
+        };
+        eprintln!("adapter: {}", off.gpu.describe());
+        for layout in [ViewLayout::World, ViewLayout::Both] {
+            let frame = FrameState::fit(&scene, [w, h], layout, t_index);
+            let image = off.render(&frame).expect("render");
+            assert_eq!(image.pixels.len(), (w * h * 4) as usize);
+            let path = out_dir().join(format!("smoke_{w}x{h}_{layout:?}.png"));
+            write_png(&path, &image).expect("png");
+            // Not blank: background plus several other colours.
+            let bg = image.pixel(0, h - 1);
+            let non_bg = image.pixels.chunks_exact(4).filter(|p| *p != bg).count();
+            assert!(
+                non_bg > (w * h / 50) as usize,
+                "{non_bg} non-background pixels"
+            );
+        }
+    }
+}
+
+#[test]
+fn figure_1280x720_light_and_dark() {
+    let scene = demo_scene(&DemoParams::default());
+    let Some(mut off) = offscreen(&scene, 1280, 720) else {
+        return;
+    };
+    for (name, theme) in [("light", Theme::light()), ("dark", Theme::dark())] {
+        let mut frame = FrameState::fit(
+            &scene,
+            [1280, 720],
+            ViewLayout::Both,
+            scene.samples.len() / 3,
+        );
+        frame.theme = theme;
+        let image = off.render(&frame).expect("render");
+        write_png(
+            out_dir().join(format!("figure_1280x720_{name}.png")),
+            &image,
+        )
+        .expect("png");
+    }
+}
