@@ -22,7 +22,8 @@ pub struct DemoParams {
     pub set: SwitchSet,
     /// Radius of the reference circle, metres.
     pub radius: f64,
-    /// Angular rate of the reference, rad/s.
+    /// Angular rate of the reference, rad/s. Half-way through, the robot is pushed
+    /// towards the centre and turned, to show the re-acquisition.
     pub omega_ref: f64,
 }
 
@@ -51,8 +52,8 @@ pub fn demo_scene(params: &DemoParams) -> SceneInput {
         radius,
         omega_ref,
     } = *params;
-    let (k1, k2) = (1.2, 1.2);
-    let (period, on_width) = (1.0, 0.45);
+    let (k1, k2) = (0.6, 0.6);
+    let (period, on_width) = (1.0, 0.5);
     let reference = |t: f64| {
         let a = omega_ref * t;
         (
@@ -60,7 +61,7 @@ pub fn demo_scene(params: &DemoParams) -> SceneInput {
             [-radius * omega_ref * a.sin(), radius * omega_ref * a.cos()],
         )
     };
-    let (mut m, mut theta) = ([-1.2, -0.9], 2.4f64);
+    let (mut m, mut theta) = ([-0.6, -1.2], 0.6f64);
     let steps = (duration / dt).round() as usize;
     let mut samples = Vec::with_capacity(steps + 1);
     let mut last_switch = f64::NEG_INFINITY;
@@ -108,6 +109,11 @@ pub fn demo_scene(params: &DemoParams) -> SceneInput {
         });
         m = [m[0] + dt * v * c, m[1] + dt * v * s];
         theta += dt * w;
+        if j == steps / 2 {
+            // A push half-way through: the robot must re-acquire the reference.
+            m = [m[0] * 0.6, m[1] * 0.6];
+            theta += 1.2;
+        }
     }
     let reference_path = (0..=256)
         .map(|j| {

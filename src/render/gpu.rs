@@ -98,11 +98,6 @@ impl GrowBuffer {
         }
         self.uploaded_bytes = len;
     }
-
-    /// Bytes currently uploaded.
-    pub fn len_bytes(&self) -> u64 {
-        self.uploaded_bytes
-    }
 }
 
 /// A [`LodTrail`] mirrored on the GPU: one buffer for raw samples, one per level.

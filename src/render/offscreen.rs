@@ -258,3 +258,16 @@ impl OffscreenRenderer {
         self.target.read_rgba8(device, queue)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::padded_bytes_per_row;
+
+    #[test]
+    fn rows_are_padded_to_256_bytes() {
+        assert_eq!(padded_bytes_per_row(1280), 5120);
+        assert_eq!(padded_bytes_per_row(481), 2048);
+        assert_eq!(padded_bytes_per_row(480), 2048);
+        assert_eq!(padded_bytes_per_row(1), 256);
+    }
+}

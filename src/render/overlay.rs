@@ -164,7 +164,7 @@ impl Painter<'_> {
     fn view(&self, r: &ViewRect, scene: &SceneInput, frame: &FrameState) {
         let (cam, x_name, y_name) = match r.kind {
             ViewKind::World => (&frame.world_camera, "x [m]", "y [m]"),
-            ViewKind::Phase => (&frame.phase_camera, "ẽx [m]", "ẽy [m]"),
+            ViewKind::Phase => (&frame.phase_camera, "e_x [m]", "e_y [m]"),
         };
         let area = self.rect_pt(r);
         if frame.show_grid {
@@ -215,12 +215,12 @@ impl Painter<'_> {
                 self.text(
                     area.center_top() + Vec2::new(0.0, 8.0),
                     Align2::CENTER_TOP,
-                    "error phase plane (ẽx, ẽy), body frame",
+                    "error phase plane (e_x, e_y): r_NP in the body frame",
                     FONT + 1.0,
                     self.theme.text,
                 );
                 if let Some(s) = sample {
-                    let txt = format!("ẽ = ({:+.3}, {:+.3}) m", s.e[0], s.e[1]);
+                    let txt = format!("e = ({:+.3}, {:+.3}) m", s.e[0], s.e[1]);
                     self.label(
                         area.right_top() + Vec2::new(-10.0, 30.0),
                         Align2::RIGHT_TOP,
@@ -232,8 +232,8 @@ impl Painter<'_> {
                     }
                 }
                 let set = match scene.set {
-                    SwitchSet::Box => "Ωρ: |ẽx|, |ẽy| ≤ 1/ρ",
-                    SwitchSet::Disc => "Ωρ: |ẽ| ≤ 1/ρ",
+                    SwitchSet::Box => "Ωρ: |e_x|, |e_y| ≤ 1/ρ",
+                    SwitchSet::Disc => "Ωρ: |e| ≤ 1/ρ",
                 };
                 self.label(
                     area.left_top() + Vec2::new(10.0, 30.0),
@@ -346,7 +346,12 @@ impl Painter<'_> {
 
     fn legend(&self, area: Rect, scene: &SceneInput) {
         let t = self.theme;
-        let row = 17.0;
+        // Compact legend in small views.
+        let (font, row) = if area.height() < 420.0 {
+            (FONT - 2.5, 12.5)
+        } else {
+            (FONT, 17.0)
+        };
         let set_name = match scene.set {
             SwitchSet::Box => "Ωρ box around P (body axes)",
             SwitchSet::Disc => "Ωρ disc around P",
@@ -354,6 +359,7 @@ impl Painter<'_> {
         let mut rows: Vec<(Swatch, String)> = vec![
             (Swatch::Line(t.reference, 4.0), "reference path".into()),
             (Swatch::Ring(t.p_marker), "reference point P".into()),
+            (Swatch::Line(t.p_trail, 1.5), "P so far".into()),
             (Swatch::Line(t.m_trail, 1.5), "axle midpoint M".into()),
         ];
         for m in Mode::ALL {
@@ -363,17 +369,17 @@ impl Painter<'_> {
         if scene.predicted.is_some() {
             rows.push((Swatch::Line(t.predicted, 1.5), "predicted path".into()));
         }
-        let origin = area.left_top() + Vec2::new(44.0, 10.0);
+        let origin = area.left_top() + Vec2::new(40.0, 34.0);
         let width = rows
             .iter()
             .map(|(_, s)| {
                 self.p
-                    .layout_no_wrap(s.clone(), FontId::proportional(FONT), Color32::WHITE)
+                    .layout_no_wrap(s.clone(), FontId::proportional(font), Color32::WHITE)
                     .size()
                     .x
             })
             .fold(0.0, f32::max)
-            + 34.0;
+            + row * 2.0;
         let panel = Rect::from_min_size(
             origin,
             Vec2::new(width + 8.0, row * rows.len() as f32 + 8.0),
@@ -391,20 +397,23 @@ impl Painter<'_> {
             match swatch {
                 Swatch::Line(c, w) => {
                     self.p.line_segment(
-                        [Pos2::new(x0, y), Pos2::new(x0 + 20.0, y)],
+                        [Pos2::new(x0, y), Pos2::new(x0 + row * 1.2, y)],
                         Stroke::new(*w, c32(*c)),
                     );
                 }
                 Swatch::Ring(c) => {
                     self.p.circle(
-                        Pos2::new(x0 + 10.0, y),
-                        4.0,
+                        Pos2::new(x0 + row * 0.6, y),
+                        0.25 * row,
                         c32(t.background),
                         Stroke::new(2.0, c32(*c)),
                     );
                 }
                 Swatch::Box(c) => {
-                    let r = Rect::from_center_size(Pos2::new(x0 + 10.0, y), Vec2::splat(11.0));
+                    let r = Rect::from_center_size(
+                        Pos2::new(x0 + row * 0.6, y),
+                        Vec2::splat(0.65 * row),
+                    );
                     self.p.rect(
                         r,
                         0.0,

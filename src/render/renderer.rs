@@ -827,7 +827,6 @@ impl DrawBuilder<'_> {
     fn trail(
         &mut self,
         view: usize,
-        rect: &ViewRect,
         scene: &GpuScene,
         trail: Trail,
         upto: usize,
@@ -904,17 +903,23 @@ impl DrawBuilder<'_> {
             SwitchSet::Box => StaticMesh::Square,
             SwitchSet::Disc => StaticMesh::Circle,
         };
-        self.fill_mesh(view, rect, clip_from_set, mesh, set_color.with_alpha(0.12));
+        self.fill_mesh(
+            view,
+            rect,
+            clip_from_set,
+            mesh,
+            set_color.with_alpha(theme.set_fill_alpha),
+        );
         self.line_mesh(view, rect, clip_from_set, mesh, set_color, width::SET);
 
         // Trails up to now.
         let mpp = cam.metres_per_px;
         let u = self.uniform(clip_from_world, theme.p_trail, width::P_TRAIL, rect);
-        self.trail(view, rect, scene, Trail::P, upto, mpp, u);
+        self.trail(view, scene, Trail::P, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.m_trail, width::M_TRAIL, rect);
-        self.trail(view, rect, scene, Trail::M, upto, mpp, u);
+        self.trail(view, scene, Trail::M, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.text, width::N_TRAIL, rect);
-        self.trail(view, rect, scene, Trail::N, upto, mpp, u);
+        self.trail(view, scene, Trail::N, upto, mpp, u);
 
         // Robot, to scale, in the body frame.
         let w = scene.input.drawn_robot_width() as f32;
@@ -1035,7 +1040,7 @@ impl DrawBuilder<'_> {
             rect,
             clip_from_set,
             filled,
-            set_color.with_alpha(0.12),
+            set_color.with_alpha(theme.set_fill_alpha),
         );
         self.line_mesh(view, rect, clip_from_set, other, theme.axis, 1.0);
         self.line_mesh(view, rect, clip_from_set, filled, set_color, width::SET);
@@ -1043,7 +1048,7 @@ impl DrawBuilder<'_> {
             return;
         };
         let u = self.uniform(clip_from_error, theme.text, 2.0, rect);
-        self.trail(view, rect, scene, Trail::Error, upto, cam.metres_per_px, u);
+        self.trail(view, scene, Trail::Error, upto, cam.metres_per_px, u);
         let e = samples[upto].e;
         let at = [e[0] as f32, e[1] as f32];
         self.marker(view, rect, clip_from_error, at, theme.chassis_line, 10.0);

@@ -105,6 +105,8 @@ pub struct Theme {
     pub set_inside: Rgba,
     /// Ωρ outline when N is outside.
     pub set_outside: Rgba,
+    /// Opacity of the Ωρ fill (blending is in linear light on sRGB targets).
+    pub set_fill_alpha: f32,
 }
 
 impl Theme {
@@ -131,6 +133,7 @@ impl Theme {
             modes: [BLUISH_GREEN, BLUE, VERMILLION, REDDISH_PURPLE],
             set_inside: BLUISH_GREEN,
             set_outside: VERMILLION,
+            set_fill_alpha: 0.10,
         }
     }
 
@@ -157,6 +160,7 @@ impl Theme {
             modes: [BLUISH_GREEN, SKY_BLUE, ORANGE, REDDISH_PURPLE],
             set_inside: BLUISH_GREEN,
             set_outside: ORANGE,
+            set_fill_alpha: 0.04,
         }
     }
 
