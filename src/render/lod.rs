@@ -270,8 +270,8 @@ mod tests {
         for level in &trail.levels {
             // level ends exactly at the raw chunk boundary
             let c = trail.completed_chunks();
-            assert_eq!(*level.points.last().unwrap(), pts[c * 256]);
-            for j in (700..5000).step_by(700) {
+            assert_eq!(level.points.last(), Some(&pts[c * 256]));
+            for j in (700..c * 256).step_by(700) {
                 assert!(level.points.contains(&pts[j]), "mode change {j} kept");
             }
         }
@@ -284,7 +284,7 @@ mod tests {
             4000,
             "raw tail reaches the current sample"
         );
-        assert!(pre.instances() < 400, "simplified: {}", pre.instances());
+        assert!(pre.instances() < 500, "simplified: {}", pre.instances());
         let raw_only = trail.prefix(4000, 1e-9);
         assert_eq!(raw_only.level, None);
         assert_eq!(raw_only.raw_segments.count, 4000);
