@@ -1,15 +1,18 @@
 //! # intertrack
 //!
 //! Trajectory tracking of a wheeled mobile robot by intermittent control
-//! (He, Han, Wei & Li, *MBE* 21(3), 2024), as an exact hybrid simulator.
+//! (He, Han, Wei & Li, *MBE* 21(3), 2024), as an exact hybrid simulator with
+//! a GPU renderer.
 //!
-//! Layers, each depending only on those above it in this list:
+//! Layers; each depends only on the ones it names:
 //! - [`sim`]: the simulation core (no I/O, no graphics);
-//! - [`scenario`]: TOML scenario files and `--set` overrides → a problem;
-//! - [`output`]: CSV and JSON writers, written atomically;
-//! - [`cli`]: the command-line front end.
+//! - [`scenario`]: TOML scenario files and `--set` overrides → a problem (sim);
+//! - [`output`]: CSV and JSON writers, written atomically (sim);
+//! - [`render`]: the wgpu renderer; knows nothing of the simulation;
+//! - [`cli`]: the command-line front end (all of the above).
 
 pub mod cli;
 pub mod output;
+pub mod render;
 pub mod scenario;
 pub mod sim;
