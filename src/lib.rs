@@ -9,9 +9,11 @@
 //! - [`scenario`]: TOML scenario files and `--set` overrides → a problem (sim);
 //! - [`output`]: CSV and JSON writers, written atomically (sim);
 //! - [`render`]: the wgpu renderer; knows nothing of the simulation;
+//! - [`headless`]: offscreen frames, sequences and animations (sim, render);
 //! - [`cli`]: the command-line front end (all of the above).
 
 pub mod cli;
+pub mod headless;
 pub mod output;
 pub mod render;
 pub mod scenario;

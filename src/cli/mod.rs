@@ -43,6 +43,82 @@ enum Command {
     Simulate(SimulateArgs),
     /// Print the theorem check (condition (3.3) read two ways) and the metrics.
     Check(ScenarioArgs),
+    /// Render frames offscreen (no display needed): PNG, frame directory, GIF,
+    /// APNG, or MP4 through ffmpeg.
+    ///
+    /// The world view shows the reference path and P, the robot (chassis,
+    /// wheels, M→N link), the trails of M, N and P (N's coloured by mode),
+    /// the Ωρ box around P turned with the robot, and the predicted path; the
+    /// phase view shows the error (ẽx, ẽy) with Ωρ and the inscribed disc.
+    Render(RenderArgs),
+}
+
+#[derive(Args, Debug)]
+struct RenderArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// One frame at this time (s). Default: t_end, when no sequence is asked for.
+    #[arg(long, value_name = "T", allow_negative_numbers = true, conflicts_with_all = ["from", "to", "fps"])]
+    time: Option<f64>,
+    /// First frame of a sequence (s). Default 0.
+    #[arg(long, value_name = "T0", allow_negative_numbers = true)]
+    from: Option<f64>,
+    /// Last frame of a sequence (s). Default t_end.
+    #[arg(long, value_name = "T1", allow_negative_numbers = true)]
+    to: Option<f64>,
+    /// Frames per simulated second of a sequence. Default 30.
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    fps: Option<f64>,
+    /// Image size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = parse_size)]
+    size: [u32; 2],
+    /// Which view(s).
+    #[arg(long, value_enum, default_value_t = ViewArg::Both)]
+    view: ViewArg,
+    /// Text and furniture over the scene: none; hud = grid, ticks, scale bar,
+    /// time and mode; full = also the legend.
+    #[arg(long, value_enum, default_value_t = OverlayArg::Full)]
+    overlay: OverlayArg,
+    /// Colour theme.
+    #[arg(long, value_enum, default_value_t = ThemeArg::Light)]
+    theme: ThemeArg,
+    /// a.png (one frame), a directory (frame_00000.png, …), a.gif, a.apng or a.mp4.
+    #[arg(long, value_name = "PATH", default_value = "frame.png")]
+    out: PathBuf,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ViewArg {
+    World,
+    Phase,
+    Both,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum OverlayArg {
+    None,
+    Hud,
+    Full,
+}
+
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum ThemeArg {
+    Light,
+    Dark,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let err = || format!("`{s}`: expected WxH, e.g. 1280x720");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(err)?;
+    let w: u32 = w.trim().parse().map_err(|_| err())?;
+    let h: u32 = h.trim().parse().map_err(|_| err())?;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(format!("`{s}`: width and height must be in 1..=8192"));
+    }
+    Ok([w, h])
 }
 
 #[derive(Args, Debug)]
@@ -98,6 +174,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Some(Command::Simulate(args)) => run_simulate(&args),
         Some(Command::Check(args)) => run_check(&args),
+        Some(Command::Render(args)) => run_render(&args),
         None => {
             let mut cmd = <Cli as clap::CommandFactory>::command();
             let _ = cmd.print_help();
@@ -178,6 +255,55 @@ fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
     let run = run(&scenario)?;
     print!("{}", report(&scenario, &run));
     Ok(())
+}
+
+fn run_render(args: &RenderArgs) -> Result<(), Failure> {
+    use crate::headless::{self, FrameTimes, Overlay, RenderJob};
+    use crate::render::ViewLayout;
+    let scenario = load(&args.scenario, &[])?;
+    let sequence = args.from.is_some() || args.to.is_some() || args.fps.is_some();
+    let times = if sequence {
+        FrameTimes::Range {
+            from: args.from.unwrap_or(0.0),
+            to: args.to.unwrap_or(scenario.options.t_end),
+            fps: args.fps.unwrap_or(30.0),
+        }
+    } else {
+        FrameTimes::At(args.time.unwrap_or(scenario.options.t_end))
+    };
+    let job = RenderJob {
+        times,
+        size: args.size,
+        view: match args.view {
+            ViewArg::World => ViewLayout::World,
+            ViewArg::Phase => ViewLayout::Phase,
+            ViewArg::Both => ViewLayout::Both,
+        },
+        overlay: match args.overlay {
+            OverlayArg::None => Overlay::None,
+            OverlayArg::Hud => Overlay::Hud,
+            OverlayArg::Full => Overlay::Full,
+        },
+        dark: matches!(args.theme, ThemeArg::Dark),
+        out: args.out.clone(),
+        quiet: args.quiet,
+    };
+    match headless::render(&scenario, &job) {
+        Ok(report) => {
+            if !args.quiet {
+                eprintln!(
+                    "wrote {} frame{} to {} ({})",
+                    report.frames,
+                    if report.frames == 1 { "" } else { "s" },
+                    report.out.display(),
+                    report.adapter
+                );
+            }
+            Ok(())
+        }
+        Err(e) if e.is_user_error() => Err(Failure::Input(e.into())),
+        Err(e) => Err(Failure::Run(e.into())),
+    }
 }
 
 /// Fails early, before simulating, when the destination's directory is missing.

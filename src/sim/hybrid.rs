@@ -544,7 +544,13 @@ impl<'a> Simulator<'a> {
     /// Moves M so that the sliding face coordinate is exactly ±1/ρ.
     fn project_onto_face(&self, t: f64, y: &mut State, face: Face) {
         let kin = self.kinematics(t, y);
-        let target = face.sign / self.rho;
+        // The largest |ẽ| with ρ|ẽ| ≤ 1 in floating point, so that a sliding
+        // state is in the closed set exactly.
+        let mut half_side = 1.0 / self.rho;
+        while self.rho * half_side > 1.0 {
+            half_side = f64::from_bits(half_side.to_bits() - 1);
+        }
+        let target = face.sign * half_side;
         let (sin, cos) = y[2].sin_cos();
         // Shifting M by δ along i_M lowers ẽx by δ and keeps ẽy; along j_M
         // it lowers ẽy by δ and keeps ẽx.

@@ -1,0 +1,536 @@
+//! Headless mode: simulate a scenario and render frames of it offscreen,
+//! through the same [`Renderer`](crate::render::Renderer) the window uses.
+//!
+//! Outputs: one PNG, a directory of `frame_00000.png`…, an animated GIF or
+//! APNG (pure Rust), or an MP4 piped to `ffmpeg` when it is on the PATH.
+//! Every file is written under a temporary name and renamed when complete.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+use crate::render::encode::{self, ApngWriter, FrameSink, GifWriter, SequenceWriter};
+use crate::render::{
+    FrameState, Mode as RenderMode, OffscreenRenderer, RenderError, RgbaImage, SceneInput,
+    SwitchSet, Theme, TrailSample, ViewLayout,
+};
+use crate::scenario::Scenario;
+use crate::sim::{simulate, Mode, Run, SimError, SwitchingSet};
+
+/// Why a headless render failed.
+#[derive(Debug, thiserror::Error)]
+pub enum HeadlessError {
+    /// The request itself is wrong (bad time, size, output kind…).
+    #[error("{0}")]
+    BadRequest(String),
+    /// The simulation could not finish.
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    /// The GPU or an encoder failed (including: no adapter at all).
+    #[error(transparent)]
+    Render(#[from] RenderError),
+    /// `ffmpeg` is needed for MP4 and is missing or failed.
+    #[error("{0}")]
+    Ffmpeg(String),
+    /// Writing the output failed.
+    #[error("cannot write {path}")]
+    Io {
+        /// The destination.
+        path: String,
+        /// The OS error.
+        source: std::io::Error,
+    },
+}
+
+impl HeadlessError {
+    /// True when the user can fix it by changing the command or installing
+    /// something (exit code 2), false for failures during the work.
+    pub fn is_user_error(&self) -> bool {
+        matches!(
+            self,
+            HeadlessError::BadRequest(_)
+                | HeadlessError::Ffmpeg(_)
+                | HeadlessError::Render(RenderError::NoAdapter(_))
+        )
+    }
+}
+
+/// Which instants to draw.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum FrameTimes {
+    /// One frame at time t.
+    At(f64),
+    /// Frames at t0, t0 + 1/fps, … ≤ t1.
+    Range {
+        /// First frame time.
+        from: f64,
+        /// Last frame time (inclusive when on the grid).
+        to: f64,
+        /// Frames per second of simulated time.
+        fps: f64,
+    },
+}
+
+/// How much text and furniture to draw over the scene.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overlay {
+    /// The scene only.
+    None,
+    /// Grid, ticks, scale bar, time and mode.
+    Hud,
+    /// Everything: also the legend.
+    Full,
+}
+
+/// A headless render request.
+#[derive(Clone, Debug)]
+pub struct RenderJob {
+    /// Which frames.
+    pub times: FrameTimes,
+    /// Image size in pixels.
+    pub size: [u32; 2],
+    /// World view, phase plane, or both.
+    pub view: ViewLayout,
+    /// Text and furniture.
+    pub overlay: Overlay,
+    /// Dark theme instead of light.
+    pub dark: bool,
+    /// Destination: `.png`, a directory, `.gif`, `.apng` or `.mp4`.
+    pub out: PathBuf,
+    /// No progress bar.
+    pub quiet: bool,
+}
+
+/// What kind of file(s) an output path asks for.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum OutputKind {
+    /// One PNG frame.
+    Png,
+    /// A directory of numbered PNG frames.
+    Directory,
+    /// An animated GIF.
+    Gif,
+    /// An animated PNG.
+    Apng,
+    /// An H.264 MP4 through ffmpeg.
+    Mp4,
+}
+
+impl OutputKind {
+    /// Classifies a destination path.
+    pub fn of(path: &Path) -> Result<OutputKind, HeadlessError> {
+        let text = path.to_string_lossy();
+        if path.is_dir() || text.ends_with('/') {
+            return Ok(OutputKind::Directory);
+        }
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("png") => Ok(OutputKind::Png),
+            Some("gif") => Ok(OutputKind::Gif),
+            Some("apng") => Ok(OutputKind::Apng),
+            Some("mp4") => Ok(OutputKind::Mp4),
+            None => Ok(OutputKind::Directory),
+            Some(other) => Err(HeadlessError::BadRequest(format!(
+                "--out {text}: unknown extension .{other}; use .png, .gif, .apng, .mp4 or a directory"
+            ))),
+        }
+    }
+}
+
+/// Converts a simulation run into the renderer's plain input.
+pub fn scene_input(scenario: &Scenario, run: &Run) -> SceneInput {
+    let p = &scenario.problem;
+    let samples = run
+        .samples
+        .iter()
+        .map(|s| TrailSample {
+            t: s.t,
+            m: s.m.to_array(),
+            theta: s.theta,
+            n: s.n.to_array(),
+            p: s.p.to_array(),
+            e: s.e.to_array(),
+            mode: match s.mode {
+                Mode::Inside => RenderMode::Inside,
+                Mode::On => RenderMode::On,
+                Mode::Off => RenderMode::Off,
+                Mode::Sliding => RenderMode::Sliding,
+            },
+        })
+        .collect();
+    let reference_path = p
+        .reference
+        .path(0.0, scenario.options.t_end, 1024)
+        .into_iter()
+        .map(|q| q.to_array())
+        .collect();
+    SceneInput {
+        samples,
+        reference_path,
+        predicted: Some(run.samples.iter().map(|s| s.n.to_array()).collect()),
+        d: p.robot.d,
+        rho: p.controller.rho,
+        set: match p.controller.set {
+            SwitchingSet::Box => SwitchSet::Box,
+            SwitchingSet::Disc => SwitchSet::Disc,
+        },
+        robot_width: None,
+        title: Some(scenario.name.clone()),
+    }
+}
+
+/// The sample step for rendering: frame instants must fall on samples, and
+/// the trails must be at least as fine as the scenario asks.
+fn render_sample_dt(scenario_dt: f64, times: FrameTimes) -> f64 {
+    match times {
+        FrameTimes::At(_) => scenario_dt,
+        FrameTimes::Range { fps, .. } => {
+            let frame_dt = 1.0 / fps;
+            let per_frame = (frame_dt / scenario_dt).ceil().max(1.0);
+            frame_dt / per_frame
+        }
+    }
+}
+
+/// Frame instants of a request, validated against the horizon.
+pub fn frame_times(times: FrameTimes, t_end: f64) -> Result<Vec<f64>, HeadlessError> {
+    let bad = |m: String| Err(HeadlessError::BadRequest(m));
+    match times {
+        FrameTimes::At(t) => {
+            if !(t.is_finite() && (0.0..=t_end).contains(&t)) {
+                return bad(format!("--time {t}: must lie in [0, t_end = {t_end}]"));
+            }
+            Ok(vec![t])
+        }
+        FrameTimes::Range { from, to, fps } => {
+            if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
+                return bad(format!("--fps {fps}: must be in (0, 1000]"));
+            }
+            if !(from.is_finite() && from >= 0.0) {
+                return bad(format!("--from {from}: must be ≥ 0"));
+            }
+            if !(to.is_finite() && to > from && to <= t_end * (1.0 + 1e-12)) {
+                return bad(format!(
+                    "--to {to}: must satisfy --from ({from}) < to ≤ t_end ({t_end})"
+                ));
+            }
+            let n = ((to - from) * fps + 1e-9).floor() as u64 + 1;
+            if n > 100_000 {
+                return bad(format!("{n} frames requested: at most 100000"));
+            }
+            Ok((0..n).map(|i| from + i as f64 / fps).collect())
+        }
+    }
+}
+
+/// Summary of a finished render.
+#[derive(Clone, Debug)]
+pub struct RenderReport {
+    /// Frames written.
+    pub frames: usize,
+    /// The adapter used.
+    pub adapter: String,
+    /// Where.
+    pub out: PathBuf,
+}
+
+/// Simulates `scenario` and renders the requested frames.
+pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, HeadlessError> {
+    let kind = OutputKind::of(&job.out)?;
+    let [w, h] = job.size;
+    if w == 0 || h == 0 || w > 8192 || h > 8192 {
+        return Err(HeadlessError::BadRequest(format!(
+            "--size {w}x{h}: width and height must be in 1..=8192"
+        )));
+    }
+    let times = frame_times(job.times, scenario.options.t_end)?;
+    if kind == OutputKind::Png && times.len() > 1 {
+        return Err(HeadlessError::BadRequest(format!(
+            "--out {}: a .png holds one frame; for {} frames use a directory, .gif, .apng or .mp4",
+            job.out.display(),
+            times.len()
+        )));
+    }
+    if kind == OutputKind::Mp4 {
+        check_ffmpeg()?;
+    }
+    check_parent(&job.out, kind == OutputKind::Directory)?;
+
+    let sample_dt = render_sample_dt(scenario.options.sample_dt, job.times);
+    let mut frames = SceneFrames::new(scenario, sample_dt, job)?;
+    let adapter = frames.adapter();
+
+    let progress = progress_bar(times.len(), job.quiet);
+    let fps = match job.times {
+        FrameTimes::Range { fps, .. } => fps,
+        FrameTimes::At(_) => 1.0,
+    };
+    let tmp = temp_path(&job.out);
+    let result = (|| -> Result<(), HeadlessError> {
+        match kind {
+            OutputKind::Png => {
+                encode::write_png(&tmp, &frames.image_at(times[0])?)?;
+            }
+            _ => {
+                let sink: Box<dyn FrameSink> = match kind {
+                    OutputKind::Gif => Box::new(GifWriter::create(&tmp, w, h, fps.round() as u16)?),
+                    OutputKind::Apng => Box::new(ApngWriter::create(
+                        &tmp,
+                        w,
+                        h,
+                        times.len() as u32,
+                        fps.round() as u16,
+                    )?),
+                    OutputKind::Mp4 => Box::new(FfmpegSink::spawn(&tmp, w, h, fps)?),
+                    _ => Box::new(DirSink::create(&tmp)?),
+                };
+                let mut writer = SequenceWriter::spawn(sink, 4);
+                for &t in &times {
+                    writer.push(frames.image_at(t)?)?;
+                    progress.inc(1);
+                }
+                writer.finish()?;
+            }
+        }
+        Ok(())
+    })();
+    progress.finish_and_clear();
+    if let Err(e) = result {
+        remove_any(&tmp);
+        return Err(e);
+    }
+    if kind == OutputKind::Directory && job.out.is_dir() {
+        // Replace the frames of an existing directory only once all new ones exist.
+        if let Err(source) = std::fs::remove_dir_all(&job.out) {
+            remove_any(&tmp);
+            return Err(HeadlessError::Io {
+                path: job.out.display().to_string(),
+                source,
+            });
+        }
+    }
+    std::fs::rename(&tmp, &job.out).map_err(|source| {
+        remove_any(&tmp);
+        HeadlessError::Io {
+            path: job.out.display().to_string(),
+            source,
+        }
+    })?;
+    Ok(RenderReport {
+        frames: times.len(),
+        adapter,
+        out: job.out.clone(),
+    })
+}
+
+/// A simulated scenario, uploaded once, from which frames at any instant
+/// are rendered offscreen.
+pub struct SceneFrames {
+    off: OffscreenRenderer,
+    frame: FrameState,
+    sample_dt: f64,
+    n_samples: usize,
+}
+
+impl SceneFrames {
+    /// Simulates `scenario` with samples every `sample_dt` and prepares the
+    /// renderer for the size, view, overlay and theme of `job`.
+    pub fn new(
+        scenario: &Scenario,
+        sample_dt: f64,
+        job: &RenderJob,
+    ) -> Result<Self, HeadlessError> {
+        let mut options = scenario.options.clone();
+        options.sample_dt = sample_dt;
+        let run = simulate(&scenario.problem, &options)?;
+        let scene = scene_input(scenario, &run);
+        let off = OffscreenRenderer::new(&scene, job.size[0], job.size[1])?;
+        let mut frame = FrameState::fit(&scene, job.size, job.view, 0);
+        frame.theme = if job.dark {
+            Theme::dark()
+        } else {
+            Theme::light()
+        };
+        frame.show_grid = job.overlay != Overlay::None;
+        frame.show_legend = job.overlay == Overlay::Full;
+        Ok(SceneFrames {
+            off,
+            frame,
+            sample_dt,
+            n_samples: scene.samples.len(),
+        })
+    }
+
+    /// The adapter in use, e.g. `llvmpipe (…) (Cpu, Vulkan)`.
+    pub fn adapter(&self) -> String {
+        self.off.gpu.describe()
+    }
+
+    /// The frame at time `t` (the nearest sample; exact when `t` is on the grid).
+    pub fn image_at(&mut self, t: f64) -> Result<RgbaImage, HeadlessError> {
+        self.frame.sample =
+            ((t / self.sample_dt).round().max(0.0) as usize).min(self.n_samples - 1);
+        Ok(self.off.render(&self.frame)?)
+    }
+}
+
+fn progress_bar(n: usize, quiet: bool) -> indicatif::ProgressBar {
+    use std::io::IsTerminal;
+    if quiet || n < 2 || !std::io::stderr().is_terminal() {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(n as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} rendering [{bar:40}] {pos}/{len} frames, {per_sec}, eta {eta}",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+fn temp_path(out: &Path) -> PathBuf {
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "frames".to_string());
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    // Keep the extension last: ffmpeg picks the container from it.
+    let ext = out
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    dir.join(format!(".{name}.tmp-{}{ext}", std::process::id()))
+}
+
+fn remove_any(path: &Path) {
+    let _ = if path.is_dir() {
+        std::fs::remove_dir_all(path)
+    } else {
+        std::fs::remove_file(path)
+    };
+}
+
+fn check_parent(out: &Path, is_dir: bool) -> Result<(), HeadlessError> {
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !parent.is_dir() {
+        return Err(HeadlessError::BadRequest(format!(
+            "--out {}: directory {} does not exist",
+            out.display(),
+            parent.display()
+        )));
+    }
+    if !is_dir && out.is_dir() {
+        return Err(HeadlessError::BadRequest(format!(
+            "--out {}: is a directory",
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
+/// Writes numbered PNG frames into a (new) directory.
+struct DirSink {
+    dir: PathBuf,
+    next: usize,
+}
+
+impl DirSink {
+    fn create(dir: &Path) -> Result<Self, HeadlessError> {
+        std::fs::create_dir(dir).map_err(|source| HeadlessError::Io {
+            path: dir.display().to_string(),
+            source,
+        })?;
+        Ok(DirSink {
+            dir: dir.to_path_buf(),
+            next: 0,
+        })
+    }
+}
+
+impl FrameSink for DirSink {
+    fn push(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
+        let path = self.dir.join(format!("frame_{:05}.png", self.next));
+        self.next += 1;
+        encode::write_png(path, image)
+    }
+    fn finish(self: Box<Self>) -> Result<(), RenderError> {
+        Ok(())
+    }
+}
+
+fn check_ffmpeg() -> Result<(), HeadlessError> {
+    let found = Command::new("ffmpeg")
+        .arg("-version")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    if found {
+        Ok(())
+    } else {
+        Err(HeadlessError::Ffmpeg(
+            "writing .mp4 needs ffmpeg on the PATH, and none was found; install it \
+             (Debian: apt-get install ffmpeg) or write .gif or .apng instead"
+                .into(),
+        ))
+    }
+}
+
+/// Pipes raw RGBA frames into `ffmpeg`, which encodes H.264.
+struct FfmpegSink {
+    child: std::process::Child,
+    stdin: Option<std::process::ChildStdin>,
+}
+
+impl FfmpegSink {
+    fn spawn(path: &Path, w: u32, h: u32, fps: f64) -> Result<Self, HeadlessError> {
+        let mut child = Command::new("ffmpeg")
+            .args(["-hide_banner", "-loglevel", "error", "-y", "-f", "rawvideo"])
+            .args(["-pix_fmt", "rgba", "-s", &format!("{w}x{h}")])
+            .args(["-framerate", &format!("{fps}"), "-i", "-"])
+            // H.264 wants even sizes.
+            .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
+            .args([
+                "-c:v",
+                "libx264",
+                "-pix_fmt",
+                "yuv420p",
+                "-movflags",
+                "+faststart",
+            ])
+            .arg(path)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .spawn()
+            .map_err(|e| HeadlessError::Ffmpeg(format!("cannot start ffmpeg: {e}")))?;
+        let stdin = child.stdin.take();
+        Ok(FfmpegSink { child, stdin })
+    }
+}
+
+impl FrameSink for FfmpegSink {
+    fn push(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
+        match self.stdin.as_mut() {
+            Some(stdin) => Ok(stdin.write_all(&image.pixels)?),
+            None => Err(RenderError::Thread("ffmpeg input closed".into())),
+        }
+    }
+    fn finish(mut self: Box<Self>) -> Result<(), RenderError> {
+        drop(self.stdin.take());
+        let status = self.child.wait()?;
+        if status.success() {
+            Ok(())
+        } else {
+            Err(RenderError::Thread(format!("ffmpeg failed: {status}")))
+        }
+    }
+}
