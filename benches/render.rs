@@ -1,0 +1,69 @@
+//! Rendering speed at 1280×720 through the headless path (the same renderer
+//! as the window): one frame rendered and read back, with 20 s and 2000 s of
+//! history, and a whole PNG sequence written to disk.
+//!
+//! `cargo bench --bench render` (needs a GPU adapter; lavapipe is fine).
+
+use std::hint::black_box;
+use std::path::{Path, PathBuf};
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use intertrack::headless::{self, FrameTimes, Overlay, RenderJob, SceneFrames};
+use intertrack::render::ViewLayout;
+use intertrack::scenario::Scenario;
+
+fn scenario(t_end: f64) -> Scenario {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+    match Scenario::load(&path, &[format!("t_end={t_end}")]) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    }
+}
+
+fn job(times: FrameTimes, out: PathBuf) -> RenderJob {
+    RenderJob {
+        times,
+        size: [1280, 720],
+        view: ViewLayout::Both,
+        overlay: Overlay::Full,
+        dark: false,
+        out,
+        quiet: true,
+    }
+}
+
+fn frames(c: &mut Criterion) {
+    let mut group = c.benchmark_group("frame_1280x720_render_readback");
+    group.sample_size(30);
+    for t_end in [20.0, 2000.0] {
+        let s = scenario(t_end);
+        let mut frames = match SceneFrames::new(&s, 0.01, &job(FrameTimes::At(t_end), "x.png".into())) {
+            Ok(f) => f,
+            Err(e) => panic!("{e}"),
+        };
+        group.bench_with_input(BenchmarkId::new("history_s", t_end), &t_end, |b, &t| {
+            b.iter(|| black_box(frames.image_at(t).expect("frame")))
+        });
+    }
+    group.finish();
+
+    // A whole `intertrack render --out DIR` of 60 frames: simulation, upload,
+    // render, readback, PNG encoding on the writer thread, files on disk.
+    let mut group = c.benchmark_group("png_sequence_1280x720");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(60));
+    let s = scenario(20.0);
+    let dir = std::env::temp_dir().join(format!("intertrack-bench-{}", std::process::id()));
+    group.bench_function("60_frames_full_20s_trails", |b| {
+        b.iter(|| {
+            let _ = std::fs::remove_dir_all(&dir);
+            let j = job(FrameTimes::Range { from: 18.0, to: 19.99, fps: 30.0 }, dir.clone());
+            headless::render(&s, &j).expect("render")
+        })
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    group.finish();
+}
+
+criterion_group!(benches, frames);
+criterion_main!(benches);
