@@ -10,6 +10,8 @@
 //! chunks completed before `i`, then the raw samples from that chunk boundary to
 //! `i`; see [`LodTrail::prefix`].
 
+use std::collections::HashSet;
+
 use bytemuck::{Pod, Zeroable};
 
 /// Flag in [`LinePoint::style`]: no segment starts at this point (pen up).
@@ -60,6 +62,73 @@ pub struct Level {
     pub points: Vec<LinePoint>,
     /// `chunk_end[c]`: number of points in `points` once chunk `c` is included.
     pub chunk_end: Vec<u32>,
+    /// Cells (of side `tolerance`, per mode) within one cell of kept segments;
+    /// `None` when retrace removal is off for this level.
+    covered: Option<HashSet<(i32, i32, u32)>>,
+}
+
+impl Level {
+    /// Appends the simplified points `pts` of one chunk (`pts[0]` is the previous
+    /// chunk's end when `continues`), dropping segments that retrace cells
+    /// already drawn in the same mode (they would not change the picture by more
+    /// than about one tolerance) and collapsing runs of dropped segments.
+    fn append_chunk(&mut self, mut pts: Vec<LinePoint>, continues: bool) {
+        if let Some(covered) = &mut self.covered {
+            let cell = self.tolerance.max(f32::MIN_POSITIVE);
+            for i in 0..pts.len().saturating_sub(1) {
+                let (a, b) = (pts[i], pts[i + 1]);
+                let cells = segment_cells(a.pos, b.pos, cell, a.mode());
+                if cells.iter().all(|k| covered.contains(k)) {
+                    pts[i].style |= PEN_UP;
+                } else {
+                    // Mark the 3x3 neighbourhood: a later segment counts as a
+                    // retrace when it stays within about two cells of this one.
+                    for &(x, y, m) in &cells {
+                        for dx in -1..=1 {
+                            for dy in -1..=1 {
+                                covered.insert((x + dx, y + dy, m));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        let mut it = pts.into_iter();
+        if continues {
+            if let (Some(first), Some(last)) = (it.next(), self.points.last_mut()) {
+                last.style = first.style; // the pen state of the chunk's first segment
+            }
+        }
+        let rest: Vec<LinePoint> = it.collect();
+        let n = rest.len();
+        for (j, p) in rest.into_iter().enumerate() {
+            let prev_up = self.points.last().is_some_and(|q| q.style & PEN_UP != 0);
+            // p ends a dropped segment; if it starts one too, it draws nothing.
+            // The chunk's end point stays: the next chunk continues from it.
+            if prev_up && p.style & PEN_UP != 0 && j + 1 < n {
+                continue;
+            }
+            self.points.push(p);
+        }
+        self.chunk_end.push(self.points.len() as u32);
+    }
+}
+
+/// Cells (side `cell`) of points sampled along `a→b` every `cell`, tagged `mode`.
+fn segment_cells(a: [f32; 2], b: [f32; 2], cell: f32, mode: u32) -> Vec<(i32, i32, u32)> {
+    let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    let n = ((len / cell).ceil() as usize).clamp(1, 1 << 16);
+    let mut out = Vec::with_capacity(n + 1);
+    for j in 0..=n {
+        let s = j as f32 / n as f32;
+        let x = a[0] + s * (b[0] - a[0]);
+        let y = a[1] + s * (b[1] - a[1]);
+        let key = ((x / cell).floor() as i32, (y / cell).floor() as i32, mode);
+        if out.last() != Some(&key) {
+            out.push(key);
+        }
+    }
+    out
 }
 
 /// A range of segments to draw from one buffer: `first..first+count` instances,
@@ -102,13 +171,16 @@ pub struct LodTrail {
 }
 
 impl LodTrail {
-    /// Empty trail with `n_levels` levels of tolerance `base_tolerance·2^k`.
-    pub fn new(base_tolerance: f32, n_levels: usize, chunk: usize) -> Self {
+    /// Empty trail with `n_levels` levels of tolerance `base_tolerance·2^k`;
+    /// levels `k >= retrace_from` also drop segments that retrace earlier ones
+    /// (periodic steady states), so their size stops growing with time.
+    pub fn new(base_tolerance: f32, n_levels: usize, chunk: usize, retrace_from: usize) -> Self {
         LodTrail {
             raw: Vec::new(),
             levels: (0..n_levels)
                 .map(|k| Level {
                     tolerance: base_tolerance * (1u32 << k.min(31)) as f32,
+                    covered: (k >= retrace_from).then(HashSet::new),
                     ..Level::default()
                 })
                 .collect(),
@@ -130,12 +202,9 @@ impl LodTrail {
             let hi = lo + self.chunk; // inclusive end point
             let slice = &self.raw[lo..=hi];
             for level in &mut self.levels {
-                let mut kept = simplify_by_mode(slice, level.tolerance);
-                if c > 0 {
-                    kept.remove(0); // the chunk's first point ends the previous chunk
-                }
-                level.points.extend(kept.into_iter().map(|j| slice[j]));
-                level.chunk_end.push(level.points.len() as u32);
+                let kept = simplify_by_mode(slice, level.tolerance);
+                // For c > 0 the chunk's first point ends the previous chunk.
+                level.append_chunk(kept.into_iter().map(|j| slice[j]).collect(), c > 0);
             }
         }
     }
@@ -262,7 +331,7 @@ mod tests {
 
     #[test]
     fn prefix_is_continuous_and_keeps_mode_changes() {
-        let mut trail = LodTrail::new(1e-4, 8, 256);
+        let mut trail = LodTrail::new(1e-4, 8, 256, usize::MAX);
         let pts = circle(5000);
         trail.extend(pts[..1234].iter().copied());
         trail.extend(pts[1234..].iter().copied());
@@ -288,5 +357,28 @@ mod tests {
         let raw_only = trail.prefix(4000, 1e-9);
         assert_eq!(raw_only.level, None);
         assert_eq!(raw_only.raw_segments.count, 4000);
+    }
+
+    #[test]
+    fn retraced_laps_do_not_grow_coarse_levels() {
+        // 50 laps of the same circle, 628 samples per lap.
+        let lap: Vec<LinePoint> = circle(628);
+        let mut trail = LodTrail::new(1e-3, 6, 512, 3);
+        let mut sizes = Vec::new();
+        for _ in 0..50 {
+            trail.extend(lap.iter().map(|p| LinePoint::new(p.pos, 0)));
+            sizes.push(trail.levels[4].points.len());
+        }
+        // Level 4 (tolerance 1.6e-2) after lap 5 grows by a few points per chunk at most.
+        let growth = sizes[49] - sizes[5];
+        assert!(
+            growth < 4 * (50 * 628 / 512),
+            "growth {growth}, sizes {sizes:?}"
+        );
+        let pre = trail.prefix(trail.raw.len() - 1, 2e-2);
+        assert_eq!(pre.level, Some(4));
+        assert!(pre.instances() < 1000, "{}", pre.instances());
+        // Level 2 (no retrace removal) keeps growing.
+        assert!(trail.levels[2].points.len() > 20 * trail.levels[4].points.len() / 10);
     }
 }

@@ -21,6 +21,9 @@ const MAX_DRAWS: usize = 128;
 const LOD_CHUNK: usize = 1024;
 /// Number of LOD levels.
 const LOD_LEVELS: usize = 14;
+/// First LOD level that drops retraced segments (tolerance extent·2^-12: about
+/// 1/4 px when the whole scene spans 1000 px).
+const LOD_RETRACE_FROM: usize = 4;
 /// Simplification tolerance allowed when drawing, in pixels.
 const LOD_TOLERANCE_PX: f64 = 0.25;
 /// Segments used for circles.
@@ -295,7 +298,12 @@ impl Renderer {
             } else {
                 world_extent
             };
-            let mut lod = LodTrail::new((extent * 2f64.powi(-16)) as f32, LOD_LEVELS, LOD_CHUNK);
+            let mut lod = LodTrail::new(
+                (extent * 2f64.powi(-16)) as f32,
+                LOD_LEVELS,
+                LOD_CHUNK,
+                LOD_RETRACE_FROM,
+            );
             lod.extend(scene.samples.iter().map(|s| trail_point(trail, s, &rel)));
             trails.push(GpuTrail::new(device, queue, lod));
         }
