@@ -23,7 +23,7 @@ pub struct DemoParams {
     /// Radius of the reference circle, metres.
     pub radius: f64,
     /// Angular rate of the reference, rad/s. Half-way through, the robot is pushed
-    /// towards the centre and turned, to show the re-acquisition.
+    /// towards the centre and spun for 1.5 s, to show the re-acquisition.
     pub omega_ref: f64,
 }
 
@@ -107,13 +107,19 @@ pub fn demo_scene(params: &DemoParams) -> SceneInput {
             e,
             mode,
         });
-        m = [m[0] + dt * v * c, m[1] + dt * v * s];
-        theta += dt * w;
-        if j == steps / 2 {
-            // A push half-way through: the robot must re-acquire the reference.
-            m = [m[0] * 0.6, m[1] * 0.6];
-            theta += 1.2;
-        }
+        // A push half-way through (1.5 s of drift towards the centre, plus a
+        // spin): the robot must re-acquire the reference.
+        let push = (0.5 * duration..0.5 * duration + 1.5).contains(&t);
+        let drift = if push {
+            [-0.5 * m[0], -0.5 * m[1]]
+        } else {
+            [0.0, 0.0]
+        };
+        m = [
+            m[0] + dt * (v * c + drift[0]),
+            m[1] + dt * (v * s + drift[1]),
+        ];
+        theta += dt * (w + if push { 0.8 } else { 0.0 });
     }
     let reference_path = (0..=256)
         .map(|j| {

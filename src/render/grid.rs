@@ -14,6 +14,20 @@ pub fn nice_ceil(x: f64) -> f64 {
     10.0 * p
 }
 
+/// Largest nice number (1, 2, 5 × 10^k) that is ≤ `x` (`x > 0`).
+pub fn nice_floor(x: f64) -> f64 {
+    if !(x.is_finite() && x > 0.0) {
+        return 1.0;
+    }
+    let p = 10f64.powf(x.log10().floor());
+    for m in [5.0, 2.0, 1.0] {
+        if m * p <= x * (1.0 + 1e-12) {
+            return m * p;
+        }
+    }
+    p
+}
+
 /// Major and minor grid spacing (metres) so that major lines are at least
 /// `min_major_px` pixels apart.
 pub fn grid_steps(metres_per_px: f64, min_major_px: f64) -> (f64, f64) {
@@ -60,6 +74,9 @@ mod tests {
     #[test]
     fn nice_steps() {
         assert_eq!(nice_ceil(0.7), 1.0);
+        assert_eq!(nice_floor(0.7), 0.5);
+        assert_eq!(nice_floor(4.0), 2.0);
+        assert_eq!(nice_floor(10.0), 10.0);
         assert_eq!(nice_ceil(1.3), 2.0);
         assert_eq!(nice_ceil(3.0), 5.0);
         assert!((nice_ceil(0.031) - 0.05).abs() < 1e-12);

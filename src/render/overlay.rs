@@ -6,7 +6,7 @@ use glam::DVec2;
 
 use super::camera::Camera2d;
 use super::frame::{FrameState, ViewKind, ViewRect};
-use super::grid::{grid_steps, multiples, nice_ceil, tick_label};
+use super::grid::{grid_steps, multiples, nice_floor, tick_label};
 use super::scene::{Mode, SceneInput, SwitchSet, ViewLayout};
 use super::theme::{Rgba, Theme};
 
@@ -180,43 +180,41 @@ impl Painter<'_> {
         }
         let last = scene.samples.len().checked_sub(1);
         let sample = last.map(|l| scene.samples[frame.sample.min(l)]);
+        // Smaller text in small views.
+        let k = if area.height() < 420.0 { 0.85 } else { 1.0 };
+        // Titles and side labels only where they fit.
+        let roomy = area.width() >= 520.0;
         match r.kind {
             ViewKind::World => {
-                if let Some(title) = &scene.title {
+                if let Some(title) = scene.title.as_ref().filter(|_| roomy) {
                     self.text(
                         area.center_top() + Vec2::new(0.0, 8.0),
                         Align2::CENTER_TOP,
                         title,
-                        FONT + 2.0,
+                        k * (FONT + 2.0),
                         self.theme.text,
                     );
                 }
-                if frame.show_legend {
+                if frame.show_legend && area.width() >= 300.0 && area.height() >= 200.0 {
                     self.legend(area, scene);
                 }
                 if let Some(s) = sample {
-                    let inside = scene.set.contains(s.e, scene.rho);
-                    let txt = format!(
-                        "t = {:.2} s\n|NP| = {:.3} m\nN {} Ωρ",
-                        s.t,
-                        s.e[0].hypot(s.e[1]),
-                        if inside { "inside" } else { "outside" }
-                    );
+                    let txt = format!("t = {:.2} s\n|NP| = {:.3} m", s.t, s.e[0].hypot(s.e[1]));
                     let tr = self.label(
                         area.right_top() + Vec2::new(-10.0, 10.0),
                         Align2::RIGHT_TOP,
                         &txt,
-                        FONT + 1.0,
+                        k * (FONT + 1.0),
                     );
-                    self.mode_chip(tr.left_bottom() + Vec2::new(0.0, 8.0), s.mode, tr.width());
+                    self.mode_chip(tr.right_bottom() + Vec2::new(0.0, 8.0), s.mode, k * FONT);
                 }
             }
-            ViewKind::Phase => {
+            ViewKind::Phase if roomy => {
                 self.text(
                     area.center_top() + Vec2::new(0.0, 8.0),
                     Align2::CENTER_TOP,
                     "error phase plane (e_x, e_y): r_NP in the body frame",
-                    FONT + 1.0,
+                    k * (FONT + 1.0),
                     self.theme.text,
                 );
                 if let Some(s) = sample {
@@ -228,7 +226,7 @@ impl Painter<'_> {
                         FONT,
                     );
                     if frame.layout == ViewLayout::Phase {
-                        self.mode_chip(area.right_top() + Vec2::new(-150.0, 52.0), s.mode, 140.0);
+                        self.mode_chip(area.right_top() + Vec2::new(-10.0, 56.0), s.mode, k * FONT);
                     }
                 }
                 let set = match scene.set {
@@ -242,20 +240,24 @@ impl Painter<'_> {
                     FONT,
                 );
             }
+            ViewKind::Phase => {}
         }
     }
 
-    fn mode_chip(&self, at: Pos2, mode: Mode, width: f32) {
-        let r = Rect::from_min_size(at, Vec2::new(width.max(60.0), 18.0));
-        self.p
-            .rect_filled(r.expand(3.0), 3.0, c32(self.theme.mode(mode)));
-        self.p.text(
-            r.center(),
-            Align2::CENTER_CENTER,
-            mode.label(),
-            FontId::proportional(FONT),
+    /// A chip in the mode's colour, right-aligned at `top_right`.
+    fn mode_chip(&self, top_right: Pos2, mode: Mode, size: f32) {
+        let galley = self.p.layout_no_wrap(
+            mode.label().to_string(),
+            FontId::proportional(size),
             Color32::WHITE,
         );
+        let r = Align2::RIGHT_TOP.anchor_size(top_right, galley.size());
+        self.p.rect_filled(
+            r.expand2(Vec2::new(6.0, 3.0)),
+            3.0,
+            c32(self.theme.mode(mode)),
+        );
+        self.p.galley(r.min, galley, Color32::WHITE);
     }
 
     fn ticks(&self, cam: &Camera2d, r: &ViewRect, area: Rect, x_name: &str, y_name: &str) {
@@ -308,7 +310,7 @@ impl Painter<'_> {
 
     fn scale_bar(&self, cam: &Camera2d, area: Rect) {
         let pt_per_m = 1.0 / (cam.metres_per_px * f64::from(self.ppp));
-        let len_m = nice_ceil(80.0 / pt_per_m);
+        let len_m = nice_floor(110.0 / pt_per_m);
         let len_pt = (len_m * pt_per_m) as f32;
         let right = Pos2::new(area.right() - 16.0, area.bottom() - 26.0);
         let left = right - Vec2::new(len_pt, 0.0);
@@ -356,17 +358,23 @@ impl Painter<'_> {
             SwitchSet::Box => "Ωρ box around P (body axes)",
             SwitchSet::Disc => "Ωρ disc around P",
         };
-        let mut rows: Vec<(Swatch, String)> = vec![
-            (Swatch::Line(t.reference, 4.0), "reference path".into()),
-            (Swatch::Ring(t.p_marker), "reference point P".into()),
-            (Swatch::Line(t.p_trail, 1.5), "P so far".into()),
-            (Swatch::Line(t.m_trail, 1.5), "axle midpoint M".into()),
-        ];
+        let compact = area.height() < 420.0;
+        let mut rows: Vec<(Swatch, String)> = if compact {
+            // Small views: only the colour key.
+            Vec::new()
+        } else {
+            vec![
+                (Swatch::Line(t.reference, 4.0), "reference path".into()),
+                (Swatch::Ring(t.p_marker), "reference point P".into()),
+                (Swatch::Line(t.p_trail, 1.5), "P so far".into()),
+                (Swatch::Line(t.m_trail, 1.5), "axle midpoint M".into()),
+            ]
+        };
         for m in Mode::ALL {
             rows.push((Swatch::Line(t.mode(m), 3.0), format!("N: {}", m.label())));
         }
         rows.push((Swatch::Box(t.set_inside), set_name.into()));
-        if scene.predicted.is_some() {
+        if scene.predicted.is_some() && !compact {
             rows.push((Swatch::Line(t.predicted, 1.5), "predicted path".into()));
         }
         let origin = area.left_top() + Vec2::new(40.0, 34.0);
