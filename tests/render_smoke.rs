@@ -72,3 +72,28 @@ fn figure_1280x720_light_and_dark() {
         .expect("png");
     }
 }
+
+#[test]
+fn follow_camera_close_up_both_signs_of_d() {
+    use intertrack::render::demo::DemoParams;
+    use intertrack::render::SwitchSet;
+    for (name, d, set) in [
+        ("d_pos_box", 0.3, SwitchSet::Box),
+        ("d_neg_disc", -0.3, SwitchSet::Disc),
+    ] {
+        let scene = demo_scene(&DemoParams {
+            d,
+            set,
+            ..DemoParams::default()
+        });
+        let Some(mut off) = offscreen(&scene, 640, 360) else {
+            return;
+        };
+        let mut frame = FrameState::fit(&scene, [640, 360], ViewLayout::World, 250);
+        frame.follow_robot = true;
+        frame.world_camera.metres_per_px = 0.004;
+        frame.follow(&scene);
+        let image = off.render(&frame).expect("render");
+        write_png(out_dir().join(format!("closeup_{name}.png")), &image).expect("png");
+    }
+}

@@ -432,10 +432,10 @@ impl Painter<'_> {
                 }
             }
             self.text(
-                Pos2::new(x0 + 28.0, y),
+                Pos2::new(x0 + row * 1.65, y),
                 Align2::LEFT_CENTER,
                 name,
-                FONT,
+                font,
                 t.text,
             );
         }
