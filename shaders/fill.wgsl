@@ -8,6 +8,7 @@ struct Draw {
     width_px: f32,
     use_palette: u32,
     palette: array<vec4<f32>, 4>,
+    dash: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> draw: Draw;

@@ -16,6 +16,9 @@ struct Draw {
     // 1: colour from palette[style & 0xff], 0: uniform colour.
     use_palette: u32,
     palette: array<vec4<f32>, 4>,
+    // x: dash period in pixels (0: solid), y: pixels per local unit (for the
+    // arc length stored with each point), z: fraction of the period drawn.
+    dash: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> draw: Draw;
@@ -26,6 +29,8 @@ struct VertexOut {
     @location(0) seg_px: vec2<f32>,
     @location(1) @interpolate(flat) len_px: f32,
     @location(2) @interpolate(flat) color: vec4<f32>,
+    // Arc length at the segment start, pixels (for dashes).
+    @location(3) @interpolate(flat) s0_px: f32,
 };
 
 const PEN_UP: u32 = 256u;
@@ -41,6 +46,7 @@ fn vs_main(
     @location(0) a_pos: vec2<f32>,
     @location(1) a_style: u32,
     @location(2) b_pos: vec2<f32>,
+    @location(3) a_arc: f32,
 ) -> VertexOut {
     var out: VertexOut;
     let a_px = px_from_clip(draw.clip_from_local * vec4<f32>(a_pos, 0.0, 1.0));
@@ -71,6 +77,7 @@ fn vs_main(
     }
     out.seg_px = vec2<f32>(along, across);
     out.len_px = len;
+    out.s0_px = a_arc * draw.dash.y;
     if (draw.use_palette != 0u) {
         out.color = draw.palette[min(a_style & 0xffu, 3u)];
     } else {
@@ -84,7 +91,13 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     // Distance to the segment [0, len] x {0}.
     let dx = max(max(-in.seg_px.x, in.seg_px.x - in.len_px), 0.0);
     let dist = length(vec2<f32>(dx, in.seg_px.y));
-    let coverage = clamp(0.5 * draw.width_px + 0.5 - dist, 0.0, 1.0);
+    var coverage = clamp(0.5 * draw.width_px + 0.5 - dist, 0.0, 1.0);
+    if (draw.dash.x > 0.0) {
+        let period = draw.dash.x;
+        let on = period * draw.dash.z;
+        let phase = (in.s0_px + clamp(in.seg_px.x, 0.0, in.len_px)) % period;
+        coverage *= clamp(min(phase, on - phase) + 0.5, 0.0, 1.0);
+    }
     if (coverage <= 0.0) {
         discard;
     }

@@ -41,8 +41,16 @@ impl Default for DemoParams {
     }
 }
 
-/// Builds the synthetic scene (see the module docs).
+/// Builds the synthetic scene (see the module docs). Its `predicted` path is N's
+/// path under continuous control (3.1) everywhere, for comparison.
 pub fn demo_scene(params: &DemoParams) -> SceneInput {
+    let mut scene = simulate(params, false);
+    let continuous = simulate(params, true);
+    scene.predicted = Some(continuous.samples.iter().map(|s| s.n).collect());
+    scene
+}
+
+fn simulate(params: &DemoParams, continuous: bool) -> SceneInput {
     let DemoParams {
         duration,
         dt,
@@ -81,7 +89,7 @@ pub fn demo_scene(params: &DemoParams) -> SceneInput {
         }
         was_inside = Some(inside);
         let phase = t.rem_euclid(period);
-        let (v, w, mode) = if inside {
+        let (v, w, mode) = if inside || continuous {
             (
                 k1 * e[0] + h1,
                 k2 * e[1] * d.signum() + h2 / d,

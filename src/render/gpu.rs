@@ -24,6 +24,8 @@ pub struct DrawUniform {
     pub use_palette: u32,
     /// Mode palette (target colour space).
     pub palette: [[f32; 4]; 4],
+    /// Dashes: period in pixels (0: solid), pixels per local unit, drawn fraction, unused.
+    pub dash: [f32; 4],
 }
 
 impl DrawUniform {
@@ -41,6 +43,7 @@ impl DrawUniform {
             width_px,
             use_palette: 0,
             palette: [[0.0; 4]; 4],
+            dash: [0.0; 4],
         }
     }
 }

@@ -25,8 +25,8 @@ pub struct LinePoint {
     pub pos: [f32; 2],
     /// Palette index (low 8 bits) and flags such as [`PEN_UP`].
     pub style: u32,
-    /// Padding / free for later use (keeps 16-byte stride).
-    pub pad: u32,
+    /// Arc length from the polyline start as `f32` bits (for dashed lines; 0 otherwise).
+    pub arc_bits: u32,
 }
 
 impl LinePoint {
@@ -35,7 +35,7 @@ impl LinePoint {
         LinePoint {
             pos,
             style: mode,
-            pad: 0,
+            arc_bits: 0,
         }
     }
 
@@ -44,7 +44,7 @@ impl LinePoint {
         LinePoint {
             pos,
             style: PEN_UP,
-            pad: 0,
+            arc_bits: 0,
         }
     }
 

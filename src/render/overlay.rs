@@ -310,7 +310,7 @@ impl Painter<'_> {
 
     fn scale_bar(&self, cam: &Camera2d, area: Rect) {
         let pt_per_m = 1.0 / (cam.metres_per_px * f64::from(self.ppp));
-        let len_m = nice_floor(110.0 / pt_per_m);
+        let len_m = nice_floor(140.0 / pt_per_m);
         let len_pt = (len_m * pt_per_m) as f32;
         let right = Pos2::new(area.right() - 16.0, area.bottom() - 26.0);
         let left = right - Vec2::new(len_pt, 0.0);
@@ -375,7 +375,7 @@ impl Painter<'_> {
         }
         rows.push((Swatch::Box(t.set_inside), set_name.into()));
         if scene.predicted.is_some() && !compact {
-            rows.push((Swatch::Line(t.predicted, 1.5), "predicted path".into()));
+            rows.push((Swatch::Dashed(t.predicted, 1.5), "predicted path".into()));
         }
         let origin = area.left_top() + Vec2::new(40.0, 34.0);
         let width = rows
@@ -408,6 +408,15 @@ impl Painter<'_> {
                         [Pos2::new(x0, y), Pos2::new(x0 + row * 1.2, y)],
                         Stroke::new(*w, c32(*c)),
                     );
+                }
+                Swatch::Dashed(c, w) => {
+                    for k in 0..3 {
+                        let x = x0 + k as f32 * row * 0.45;
+                        self.p.line_segment(
+                            [Pos2::new(x, y), Pos2::new(x + row * 0.27, y)],
+                            Stroke::new(*w, c32(*c)),
+                        );
+                    }
                 }
                 Swatch::Ring(c) => {
                     self.p.circle(
@@ -444,6 +453,7 @@ impl Painter<'_> {
 
 enum Swatch {
     Line(Rgba, f32),
+    Dashed(Rgba, f32),
     Ring(Rgba),
     Box(Rgba),
 }

@@ -189,6 +189,11 @@ impl Renderer {
                 offset: 8,
                 shader_location: 1,
             },
+            wgpu::VertexAttribute {
+                format: wgpu::VertexFormat::Float32,
+                offset: 12,
+                shader_location: 3,
+            },
         ];
         let next_point = [wgpu::VertexAttribute {
             format: wgpu::VertexFormat::Float32x2,
@@ -308,7 +313,21 @@ impl Renderer {
             trails.push(GpuTrail::new(device, queue, lod));
         }
         let polyline = |pts: &[[f64; 2]], label| {
-            let points: Vec<LinePoint> = pts.iter().map(|&q| LinePoint::new(rel(q), 0)).collect();
+            let mut arc = 0.0f64;
+            let points: Vec<LinePoint> = pts
+                .iter()
+                .enumerate()
+                .map(|(j, &q)| {
+                    if j > 0 {
+                        let p = pts[j - 1];
+                        arc += (q[0] - p[0]).hypot(q[1] - p[1]);
+                    }
+                    LinePoint {
+                        arc_bits: (arc as f32).to_bits(),
+                        ..LinePoint::new(rel(q), 0)
+                    }
+                })
+                .collect();
             let mut buf = GrowBuffer::new(device, label, (points.len() as u64 + 1) * 16);
             buf.sync(device, queue, bytemuck::cast_slice(&points), true);
             (buf, points.len().saturating_sub(1) as u32)
@@ -874,7 +893,8 @@ impl DrawBuilder<'_> {
         self.push(view, Source::Reference, false, 0, scene.reference_len, u);
         if frame.show_predicted {
             if let Some((_, n)) = &scene.predicted {
-                let u = self.uniform(clip_from_world, theme.predicted, width::PREDICTED, rect);
+                let mut u = self.uniform(clip_from_world, theme.predicted, width::PREDICTED, rect);
+                u.dash = [8.0 * self.scale, (1.0 / cam.metres_per_px) as f32, 0.6, 0.0];
                 self.push(view, Source::Predicted, false, 0, *n, u);
             }
         }
