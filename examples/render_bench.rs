@@ -21,13 +21,18 @@ fn main() -> Result<(), RenderError> {
         off.render(&frame)?;
         let n = 10;
         let (device, queue) = (&off.gpu.device, &off.gpu.queue);
-        let t1 = Instant::now();
+        let (mut prepare_s, mut gpu_s) = (0.0, 0.0);
         for _ in 0..n {
+            let t = Instant::now();
             off.renderer.prepare(device, queue, &frame);
+            prepare_s += t.elapsed().as_secs_f64();
+            let t = Instant::now();
             off.renderer.render(device, queue, &off.target.view);
             device.poll(wgpu::PollType::wait_indefinitely())?;
+            gpu_s += t.elapsed().as_secs_f64();
         }
-        let frame_ms = t1.elapsed().as_secs_f64() * 1e3 / f64::from(n);
+        let prepare_ms = prepare_s * 1e3 / f64::from(n);
+        let frame_ms = (prepare_s + gpu_s) * 1e3 / f64::from(n);
         let t2 = Instant::now();
         let image = off.render(&frame)?;
         let with_readback_ms = t2.elapsed().as_secs_f64() * 1e3;
@@ -36,7 +41,7 @@ fn main() -> Result<(), RenderError> {
         std::fs::create_dir_all(&dir)?;
         intertrack::render::encode::write_png(dir.join(format!("bench_{duration}s.png")), &image)?;
         println!(
-            "{duration:>6} s: {:>7} samples, {:>6} segment instances drawn, frame {frame_ms:6.1} ms, \
+            "{duration:>6} s: {:>7} samples, {:>6} segment instances drawn, frame {frame_ms:6.1} ms (prepare {prepare_ms:4.1}), \
              frame+readback {with_readback_ms:6.1} ms, setup (device+upload+LOD) {:6.0} ms  [{}]",
             scene.samples.len(),
             off.renderer.last_instances,

@@ -1,7 +1,7 @@
 //! Level-of-detail polylines for long, growing trails.
 //!
 //! A trail is stored raw (every sample) plus a stack of simplified copies
-//! (Douglas–Peucker at tolerances `tol_0·2^k`). Simplification works on
+//! (Douglas–Peucker, each level within `tol_0·2^k` of the raw curve). Simplification works on
 //! fixed-size chunks of raw samples, so appending samples only ever simplifies
 //! the newest completed chunk. Points where the mode changes are always kept,
 //! so colouring by mode survives simplification.
@@ -11,6 +11,7 @@
 //! `i`; see [`LodTrail::prefix`].
 
 use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
 
 use bytemuck::{Pod, Zeroable};
 
@@ -56,7 +57,7 @@ impl LinePoint {
 /// One simplified copy of the trail.
 #[derive(Clone, Debug, Default)]
 pub struct Level {
-    /// Douglas–Peucker tolerance of this level, in the units of the points.
+    /// Largest distance of this level's polyline from the raw one, in the units of the points.
     pub tolerance: f32,
     /// Simplified points of all completed chunks (chunk `c` ends at raw `(c+1)·chunk`).
     pub points: Vec<LinePoint>,
@@ -64,7 +65,7 @@ pub struct Level {
     pub chunk_end: Vec<u32>,
     /// Cells (of side `tolerance`, per mode) within one cell of kept segments;
     /// `None` when retrace removal is off for this level.
-    covered: Option<HashSet<(i32, i32, u32)>>,
+    covered: Option<HashSet<u64, BuildHasherDefault<CellHasher>>>,
 }
 
 impl Level {
@@ -78,7 +79,10 @@ impl Level {
             for i in 0..pts.len().saturating_sub(1) {
                 let (a, b) = (pts[i], pts[i + 1]);
                 let cells = segment_cells(a.pos, b.pos, cell, a.mode());
-                if cells.iter().all(|k| covered.contains(k)) {
+                if cells
+                    .iter()
+                    .all(|&(x, y, m)| covered.contains(&cell_key(x, y, m)))
+                {
                     pts[i].style |= PEN_UP;
                 } else {
                     // Mark the 3x3 neighbourhood: a later segment counts as a
@@ -86,7 +90,7 @@ impl Level {
                     for &(x, y, m) in &cells {
                         for dx in -1..=1 {
                             for dy in -1..=1 {
-                                covered.insert((x + dx, y + dy, m));
+                                covered.insert(cell_key(x + dx, y + dy, m));
                             }
                         }
                     }
@@ -111,6 +115,36 @@ impl Level {
             self.points.push(p);
         }
         self.chunk_end.push(self.points.len() as u32);
+    }
+}
+
+/// Packs a cell and a mode into one key (28 + 28 + 8 bits; coordinates wrap
+/// beyond ±2^27 cells, far outside any scene).
+fn cell_key(x: i32, y: i32, mode: u32) -> u64 {
+    let m28 = (1u64 << 28) - 1;
+    (x as u64 & m28) | ((y as u64 & m28) << 28) | (u64::from(mode & 0xFF) << 56)
+}
+
+/// A small, fast hasher for [`cell_key`]s (splitmix64 finaliser).
+#[derive(Default)]
+struct CellHasher(u64);
+
+impl Hasher for CellHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, v: u64) {
+        let mut z = (self.0 ^ v).wrapping_add(0x9E37_79B9_7F4A_7C15);
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        self.0 = z ^ (z >> 31);
     }
 }
 
@@ -180,7 +214,7 @@ impl LodTrail {
             levels: (0..n_levels)
                 .map(|k| Level {
                     tolerance: base_tolerance * (1u32 << k.min(31)) as f32,
-                    covered: (k >= retrace_from).then(HashSet::new),
+                    covered: (k >= retrace_from).then(HashSet::default),
                     ..Level::default()
                 })
                 .collect(),
@@ -200,11 +234,15 @@ impl LodTrail {
             let c = self.completed_chunks();
             let lo = c * self.chunk;
             let hi = lo + self.chunk; // inclusive end point
-            let slice = &self.raw[lo..=hi];
+                                      // Cascade: each level simplifies the previous level's points with half
+                                      // its tolerance, so the deviation from the raw curve stays below
+                                      // tol_0·(2^k − ½) < tol_k while the cost is about twice one level.
+            let mut input: Vec<LinePoint> = self.raw[lo..=hi].to_vec();
             for level in &mut self.levels {
-                let kept = simplify_by_mode(slice, level.tolerance);
+                let kept = simplify_by_mode(&input, 0.5 * level.tolerance);
+                input = kept.into_iter().map(|j| input[j]).collect();
                 // For c > 0 the chunk's first point ends the previous chunk.
-                level.append_chunk(kept.into_iter().map(|j| slice[j]).collect(), c > 0);
+                level.append_chunk(input.clone(), c > 0);
             }
         }
     }

@@ -36,6 +36,8 @@ enum Trail {
     N = 1,
     P = 2,
     Error = 3,
+    Reference = 4,
+    Predicted = 5,
 }
 
 /// A vertex buffer a draw reads from.
@@ -47,10 +49,6 @@ enum Source {
     TrailRaw(Trail),
     /// A simplified level of a trail.
     TrailLevel(Trail, usize),
-    /// The reference path.
-    Reference,
-    /// The predicted path.
-    Predicted,
     /// A static line mesh.
     StaticLines(StaticMesh),
     /// A static fill mesh.
@@ -86,10 +84,8 @@ struct GpuScene {
     input: SceneInput,
     /// World positions are uploaded relative to this point (f32 precision).
     origin: DVec2,
-    trails: Vec<GpuTrail>,
-    reference: GrowBuffer,
-    reference_len: u32,
-    predicted: Option<(GrowBuffer, u32)>,
+    /// Indexed by [`Trail`]; the predicted path may be absent.
+    trails: Vec<Option<GpuTrail>>,
 }
 
 struct StaticBuffers {
@@ -296,54 +292,47 @@ impl Renderer {
         let (pmin, pmax) = scene.phase_bounds();
         let phase_extent = (pmax[0] - pmin[0]).max(pmax[1] - pmin[1]).max(1e-9);
         let rel = |q: [f64; 2]| [(q[0] - origin.x) as f32, (q[1] - origin.y) as f32];
-        let mut trails = Vec::with_capacity(4);
+        let lod = |extent: f64| {
+            LodTrail::new(
+                (extent * 2f64.powi(-16)) as f32,
+                LOD_LEVELS,
+                LOD_CHUNK,
+                LOD_RETRACE_FROM,
+            )
+        };
+        let mut trails = Vec::with_capacity(6);
         for trail in [Trail::M, Trail::N, Trail::P, Trail::Error] {
             let extent = if trail == Trail::Error {
                 phase_extent
             } else {
                 world_extent
             };
-            let mut lod = LodTrail::new(
-                (extent * 2f64.powi(-16)) as f32,
-                LOD_LEVELS,
-                LOD_CHUNK,
-                LOD_RETRACE_FROM,
-            );
+            let mut lod = lod(extent);
             lod.extend(scene.samples.iter().map(|s| trail_point(trail, s, &rel)));
-            trails.push(GpuTrail::new(device, queue, lod));
+            trails.push(Some(GpuTrail::new(device, queue, lod)));
         }
-        let polyline = |pts: &[[f64; 2]], label| {
+        // Whole paths, with their arc length per point (dashes).
+        let path = |pts: &[[f64; 2]]| {
             let mut arc = 0.0f64;
-            let points: Vec<LinePoint> = pts
-                .iter()
-                .enumerate()
-                .map(|(j, &q)| {
-                    if j > 0 {
-                        let p = pts[j - 1];
-                        arc += (q[0] - p[0]).hypot(q[1] - p[1]);
-                    }
-                    LinePoint {
-                        arc_bits: (arc as f32).to_bits(),
-                        ..LinePoint::new(rel(q), 0)
-                    }
-                })
-                .collect();
-            let mut buf = GrowBuffer::new(device, label, (points.len() as u64 + 1) * 16);
-            buf.sync(device, queue, bytemuck::cast_slice(&points), true);
-            (buf, points.len().saturating_sub(1) as u32)
+            let mut lod = lod(world_extent);
+            lod.extend(pts.iter().enumerate().map(|(j, &q)| {
+                if j > 0 {
+                    let p = pts[j - 1];
+                    arc += (q[0] - p[0]).hypot(q[1] - p[1]);
+                }
+                LinePoint {
+                    arc_bits: (arc as f32).to_bits(),
+                    ..LinePoint::new(rel(q), 0)
+                }
+            }));
+            GpuTrail::new(device, queue, lod)
         };
-        let (reference, reference_len) = polyline(&scene.reference_path, "reference path");
-        let predicted = scene
-            .predicted
-            .as_ref()
-            .map(|p| polyline(p, "predicted path"));
+        trails.push(Some(path(&scene.reference_path)));
+        trails.push(scene.predicted.as_deref().map(path));
         self.scene = Some(GpuScene {
             input: scene.clone(),
             origin,
             trails,
-            reference,
-            reference_len,
-            predicted,
         });
     }
 
@@ -362,7 +351,7 @@ impl Renderer {
         let rel = |q: [f64; 2]| [(q[0] - origin.x) as f32, (q[1] - origin.y) as f32];
         for (trail, gpu) in [Trail::M, Trail::N, Trail::P, Trail::Error]
             .into_iter()
-            .zip(&mut scene.trails)
+            .zip(scene.trails.iter_mut().flatten())
         {
             gpu.extend(
                 device,
@@ -568,7 +557,8 @@ fn trail_point(trail: Trail, s: &TrailSample, rel: &impl Fn([f64; 2]) -> [f32; 2
     match trail {
         Trail::M => LinePoint::new(rel(s.m), 0),
         Trail::N => LinePoint::new(rel(s.n), s.mode.index()),
-        Trail::P => LinePoint::new(rel(s.p), 0),
+        // Whole paths are not built from samples; P is a harmless stand-in.
+        Trail::P | Trail::Reference | Trail::Predicted => LinePoint::new(rel(s.p), 0),
         Trail::Error => LinePoint::new([s.e[0] as f32, s.e[1] as f32], s.mode.index()),
     }
 }
@@ -590,10 +580,16 @@ fn source_buffer<'a>(
 ) -> Option<&'a wgpu::Buffer> {
     Some(match source {
         Source::ScratchLines => &scratch.buffer,
-        Source::TrailRaw(t) => &scene.trails[t as usize].raw.buffer,
-        Source::TrailLevel(t, k) => &scene.trails[t as usize].levels.get(k)?.buffer,
-        Source::Reference => &scene.reference.buffer,
-        Source::Predicted => &scene.predicted.as_ref()?.0.buffer,
+        Source::TrailRaw(t) => &scene.trails.get(t as usize)?.as_ref()?.raw.buffer,
+        Source::TrailLevel(t, k) => {
+            &scene
+                .trails
+                .get(t as usize)?
+                .as_ref()?
+                .levels
+                .get(k)?
+                .buffer
+        }
         Source::StaticLines(m) => &statics.lines.get(m as usize)?.0,
         Source::StaticFill(m) => &statics.fills.get(m as usize)?.0,
     })
@@ -860,7 +856,9 @@ impl DrawBuilder<'_> {
         metres_per_px: f64,
         mut u: DrawUniform,
     ) {
-        let gpu = &scene.trails[trail as usize];
+        let Some(gpu) = scene.trails.get(trail as usize).and_then(Option::as_ref) else {
+            return;
+        };
         if matches!(trail, Trail::N | Trail::Error) {
             u.use_palette = 1;
         }
@@ -889,14 +887,13 @@ impl DrawBuilder<'_> {
         if frame.show_grid {
             self.grid(view, rect, cam, scene.origin, clip_from_world);
         }
+        let mpp = cam.metres_per_px;
         let u = self.uniform(clip_from_world, theme.reference, width::REFERENCE, rect);
-        self.push(view, Source::Reference, false, 0, scene.reference_len, u);
+        self.trail(view, scene, Trail::Reference, usize::MAX, mpp, u);
         if frame.show_predicted {
-            if let Some((_, n)) = &scene.predicted {
-                let mut u = self.uniform(clip_from_world, theme.predicted, width::PREDICTED, rect);
-                u.dash = [8.0 * self.scale, (1.0 / cam.metres_per_px) as f32, 0.6, 0.0];
-                self.push(view, Source::Predicted, false, 0, *n, u);
-            }
+            let mut u = self.uniform(clip_from_world, theme.predicted, width::PREDICTED, rect);
+            u.dash = [8.0 * self.scale, (1.0 / mpp) as f32, 0.6, 0.0];
+            self.trail(view, scene, Trail::Predicted, usize::MAX, mpp, u);
         }
         let samples = &scene.input.samples;
         let Some(upto) = samples
@@ -941,7 +938,6 @@ impl DrawBuilder<'_> {
         self.line_mesh(view, rect, clip_from_set, mesh, set_color, width::SET);
 
         // Trails up to now.
-        let mpp = cam.metres_per_px;
         let u = self.uniform(clip_from_world, theme.p_trail, width::P_TRAIL, rect);
         self.trail(view, scene, Trail::P, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.m_trail, width::M_TRAIL, rect);
