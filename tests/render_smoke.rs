@@ -97,3 +97,43 @@ fn follow_camera_close_up_both_signs_of_d() {
         write_png(out_dir().join(format!("closeup_{name}.png")), &image).expect("png");
     }
 }
+
+#[test]
+fn line_width_is_constant_in_pixels_at_any_zoom() {
+    use intertrack::render::SceneInput;
+    let scene = SceneInput {
+        reference_path: vec![[-10.0, 0.0], [10.0, 0.0]],
+        d: 0.2,
+        rho: 1.0,
+        ..SceneInput::default()
+    };
+    let Some(mut off) = offscreen(&scene, 201, 101) else {
+        return;
+    };
+    let mut widths = Vec::new();
+    for metres_per_px in [0.001, 0.01, 0.1, 1.0] {
+        let mut frame = FrameState::fit(&scene, [201, 101], ViewLayout::World, 0);
+        frame.show_grid = false;
+        frame.show_legend = false;
+        frame.world_camera.center = glam::DVec2::ZERO;
+        frame.world_camera.metres_per_px = metres_per_px;
+        let image = off.render(&frame).expect("render");
+        let bg = image.pixel(0, 0);
+        let ink = Theme::light().reference.to_rgba8()[0];
+        // Coverage-weighted width of the line in the middle column.
+        let width: f64 = (0..image.height)
+            .map(|y| {
+                let p = image.pixel(100, y);
+                f64::from(bg[0].abs_diff(p[0])) / f64::from(bg[0].abs_diff(ink).max(1))
+            })
+            .sum();
+        widths.push(width);
+    }
+    for w in &widths {
+        assert!((w - widths[0]).abs() < 0.1, "widths {widths:?}");
+        assert!(
+            (3.5..4.5).contains(w),
+            "reference line is 4 px wide: {widths:?}"
+        );
+    }
+}

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! Renderer for intertrack scenes: world view (reference, robot, trails, Ωρ) and
 //! error phase plane, drawn with our own wgpu pipelines plus an egui text overlay.
 //!
@@ -55,6 +56,9 @@ pub enum RenderError {
     /// Waiting for the GPU failed.
     #[error("waiting for the GPU failed: {0}")]
     Poll(#[from] wgpu::PollError),
+    /// The GPU reported an error (e.g. validation) while rendering.
+    #[error("GPU error: {0}")]
+    Gpu(String),
     /// Mapping the readback buffer failed.
     #[error("reading the frame back failed: {0}")]
     Readback(String),

@@ -255,9 +255,15 @@ impl OffscreenRenderer {
         let mut frame = frame.clone();
         frame.size_px = self.target.size();
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        // Report validation errors as values instead of the default panic.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.renderer.prepare(device, queue, &frame);
         self.renderer.render(device, queue, &self.target.view);
-        self.target.read_rgba8(device, queue)
+        let image = self.target.read_rgba8(device, queue);
+        if let Some(error) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Gpu(error.to_string()));
+        }
+        image
     }
 }
 
