@@ -1,6 +1,6 @@
 //! Frame time of the headless renderer at 1280x720 as the run grows (LOD check).
 //!
-//! `cargo run --example render_bench [--release]`
+//! `[MSAA=1|4] cargo run --example render_bench [--release]`
 use std::time::Instant;
 
 use intertrack::render::demo::{demo_scene, DemoParams};
@@ -14,7 +14,11 @@ fn main() -> Result<(), RenderError> {
             ..DemoParams::default()
         });
         let t0 = Instant::now();
-        let mut off = OffscreenRenderer::new(&scene, w, h)?;
+        let msaa = std::env::var("MSAA")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(4);
+        let mut off = OffscreenRenderer::with_samples(&scene, w, h, msaa)?;
         let setup = t0.elapsed();
         let frame = FrameState::fit(&scene, [w, h], ViewLayout::Both, scene.samples.len());
         // Warm-up (pipeline compilation, font atlas).
@@ -41,8 +45,9 @@ fn main() -> Result<(), RenderError> {
         std::fs::create_dir_all(&dir)?;
         intertrack::render::encode::write_png(dir.join(format!("bench_{duration}s.png")), &image)?;
         println!(
-            "{duration:>6} s: {:>7} samples, {:>6} segment instances drawn, frame {frame_ms:6.1} ms (prepare {prepare_ms:4.1}), \
+            "MSAA {}x {duration:>6} s: {:>7} samples, {:>6} segment instances drawn, frame {frame_ms:6.1} ms (prepare {prepare_ms:4.1}), \
              frame+readback {with_readback_ms:6.1} ms, setup (device+upload+LOD) {:6.0} ms  [{}]",
+            off.renderer.sample_count(),
             scene.samples.len(),
             off.renderer.last_instances,
             setup.as_secs_f64() * 1e3,

@@ -70,7 +70,17 @@ fn figure_1280x720_light_and_dark() {
             &image,
         )
         .expect("png");
-    }
+    } // Without MSAA lines keep their analytic anti-aliasing.
+    let mut no_msaa = OffscreenRenderer::with_samples(&scene, 1280, 720, 1).expect("renderer");
+    assert_eq!(no_msaa.renderer.sample_count(), 1);
+    let frame = FrameState::fit(
+        &scene,
+        [1280, 720],
+        ViewLayout::Both,
+        scene.samples.len() / 3,
+    );
+    let image = no_msaa.render(&frame).expect("render");
+    write_png(out_dir().join("figure_1280x720_light_msaa1.png"), &image).expect("png");
 }
 
 #[test]
@@ -136,4 +146,17 @@ fn line_width_is_constant_in_pixels_at_any_zoom() {
             "reference line is 4 px wide: {widths:?}"
         );
     }
+}
+
+#[test]
+fn phase_only_hidpi() {
+    let scene = demo_scene(&DemoParams::default());
+    let Some(mut off) = offscreen(&scene, 960, 960) else {
+        return;
+    };
+    let mut frame = FrameState::fit(&scene, [960, 960], ViewLayout::Phase, 1200);
+    frame.scale = 2.0;
+    frame.refit(&scene);
+    let image = off.render(&frame).expect("render");
+    write_png(out_dir().join("phase_960_scale2.png"), &image).expect("png");
 }

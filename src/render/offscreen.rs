@@ -238,8 +238,18 @@ pub struct OffscreenRenderer {
 impl OffscreenRenderer {
     /// Headless device, a `width × height` target, MSAA 4x where supported, and `scene` uploaded.
     pub fn new(scene: &SceneInput, width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::with_samples(scene, width, height, 4)
+    }
+
+    /// Like [`OffscreenRenderer::new`] with at most `samples` MSAA samples (1: off).
+    pub fn with_samples(
+        scene: &SceneInput,
+        width: u32,
+        height: u32,
+        samples: u32,
+    ) -> Result<Self, RenderError> {
         let gpu = Headless::new()?;
-        let samples = gpu.sample_count(OFFSCREEN_FORMAT, 4);
+        let samples = gpu.sample_count(OFFSCREEN_FORMAT, samples);
         let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT, samples);
         renderer.set_scene(&gpu.device, &gpu.queue, scene);
         let target = OffscreenTarget::new(&gpu.device, width, height)?;
