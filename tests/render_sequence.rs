@@ -48,3 +48,34 @@ fn gif_and_apng_sequences() {
     let apng_bytes = std::fs::read(&apng_path).expect("read apng");
     assert!(apng_bytes.windows(4).any(|w| w == b"acTL"), "animated PNG");
 }
+
+#[test]
+fn export_helpers_write_files() {
+    use intertrack::render::export::{export_animation, export_still, ExportOptions};
+    let scene = demo_scene(&DemoParams {
+        duration: 4.0,
+        ..DemoParams::default()
+    });
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/render_smoke");
+    std::fs::create_dir_all(&dir).expect("mkdir");
+    let options = ExportOptions {
+        width: 200,
+        height: 120,
+        msaa: 1,
+        ..ExportOptions::default()
+    };
+    match export_still(&scene, &options, 200, dir.join("export_still.png")) {
+        Err(e @ RenderError::NoAdapter(_)) => {
+            eprintln!("skipping: {e}");
+            return;
+        }
+        other => other.expect("still"),
+    }
+    // 4 s at 2x speed and 5 fps: 10 frames (+ the last sample).
+    let frames = export_animation(&scene, &options, 5, 2.0, dir.join("export.apng")).expect("apng");
+    assert_eq!(frames, 11);
+    let frames = export_animation(&scene, &options, 5, 2.0, dir.join("export.gif")).expect("gif");
+    assert_eq!(frames, 11);
+    let err = export_animation(&scene, &options, 5, 2.0, dir.join("export.mp4"));
+    assert!(err.is_err());
+}

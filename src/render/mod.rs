@@ -23,6 +23,7 @@
 pub mod camera;
 pub mod demo;
 pub mod encode;
+pub mod export;
 pub mod frame;
 pub mod grid;
 pub mod lod;
