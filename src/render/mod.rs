@@ -26,6 +26,7 @@ pub mod encode;
 pub mod export;
 pub mod frame;
 pub mod grid;
+pub mod interact;
 pub mod lod;
 pub mod offscreen;
 pub mod scene;
