@@ -16,9 +16,33 @@
 //! # Ok(()) }
 //! ```
 //!
-//! With a window: `Renderer::new(&device, &queue, surface_format, 4)`, then per frame
-//! `renderer.prepare(&device, &queue, &frame)` and
-//! `renderer.render(&device, &queue, &surface_view)`.
+//! With a window (see `examples/render_window.rs`):
+//! `Renderer::new(&device, &queue, surface_format, 4)` and `set_scene` once, then per
+//! frame `renderer.prepare(&device, &queue, &frame)` and
+//! `renderer.render(&device, &queue, &surface_view)`; feed window events to
+//! [`interact::ViewController`]. For the CLI, [`export::export_still`] and
+//! [`export::export_animation`] do everything in one call.
+//!
+//! # How it draws
+//! - `shaders/line.wgsl`: one instance per segment; the same vertex buffer is bound
+//!   twice (offset by one point) so instance `j` joins points `j` and `j+1`. The quad
+//!   is expanded in pixels, so widths are constant at any zoom; the fragment shader
+//!   computes capsule coverage (analytic anti-aliasing, round joins; a zero-length
+//!   segment is a disc marker). Optional dashes use the arc length stored per point.
+//!   `shaders/fill.wgsl` fills triangles (robot, Ωρ). MSAA (4x where supported)
+//!   smooths fills and the overlay.
+//! - Trails (M, N, P, error) are uploaded once and only appended to; a frame draws
+//!   the prefix up to the current sample with instance ranges. Long histories use
+//!   [`lod::LodTrail`]: Douglas–Peucker levels per 1024-sample chunk (mode changes
+//!   kept), the coarsest level within 0.25 px is drawn, and coarse levels drop
+//!   segments that retrace earlier ones, so a periodic steady state stops adding
+//!   segments: the instance count is flat from 20 s to 2000 s.
+//! - World positions are uploaded relative to a scene origin (f32 precision); the
+//!   camera is `f64` ([`Camera2d`]), `clip_from_world` is built with
+//!   `glam::camera::rh::proj::directx::orthographic`.
+//! - Text (ticks, legend, time, mode) is egui, painted with a layer painter and
+//!   rendered by egui-wgpu in the same pass; its clock is a fixed step per frame,
+//!   so output is deterministic.
 
 pub mod camera;
 pub mod demo;

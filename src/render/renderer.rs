@@ -1094,14 +1094,10 @@ impl DrawBuilder<'_> {
         mesh: StaticMesh,
         color: Rgba,
     ) {
+        // Vertex counts of the meshes built in `StaticBuffers::new`.
         let count = match mesh {
-            StaticMesh::Square | StaticMesh::Chassis | StaticMesh::Arrow => {
-                if mesh == StaticMesh::Arrow {
-                    3
-                } else {
-                    6
-                }
-            }
+            StaticMesh::Square | StaticMesh::Chassis => 6,
+            StaticMesh::Arrow => 3,
             StaticMesh::Wheels => 12,
             StaticMesh::Circle => (CIRCLE_SEGMENTS * 3) as u32,
         };
