@@ -70,5 +70,93 @@ fn figure_1280x720_light_and_dark() {
             &image,
         )
         .expect("png");
+    } // Without MSAA lines keep their analytic anti-aliasing.
+    let mut no_msaa = OffscreenRenderer::with_samples(&scene, 1280, 720, 1).expect("renderer");
+    assert_eq!(no_msaa.renderer.sample_count(), 1);
+    let frame = FrameState::fit(
+        &scene,
+        [1280, 720],
+        ViewLayout::Both,
+        scene.samples.len() / 3,
+    );
+    let image = no_msaa.render(&frame).expect("render");
+    write_png(out_dir().join("figure_1280x720_light_msaa1.png"), &image).expect("png");
+}
+
+#[test]
+fn follow_camera_close_up_both_signs_of_d() {
+    use intertrack::render::demo::DemoParams;
+    use intertrack::render::SwitchSet;
+    for (name, d, set) in [
+        ("d_pos_box", 0.3, SwitchSet::Box),
+        ("d_neg_disc", -0.3, SwitchSet::Disc),
+    ] {
+        let scene = demo_scene(&DemoParams {
+            d,
+            set,
+            ..DemoParams::default()
+        });
+        let Some(mut off) = offscreen(&scene, 640, 360) else {
+            return;
+        };
+        let mut frame = FrameState::fit(&scene, [640, 360], ViewLayout::World, 250);
+        frame.follow_robot = true;
+        frame.world_camera.metres_per_px = 0.004;
+        frame.follow(&scene);
+        let image = off.render(&frame).expect("render");
+        write_png(out_dir().join(format!("closeup_{name}.png")), &image).expect("png");
     }
+}
+
+#[test]
+fn line_width_is_constant_in_pixels_at_any_zoom() {
+    use intertrack::render::SceneInput;
+    let scene = SceneInput {
+        reference_path: vec![[-10.0, 0.0], [10.0, 0.0]],
+        d: 0.2,
+        rho: 1.0,
+        ..SceneInput::default()
+    };
+    let Some(mut off) = offscreen(&scene, 201, 101) else {
+        return;
+    };
+    let mut widths = Vec::new();
+    for metres_per_px in [0.001, 0.01, 0.1, 1.0] {
+        let mut frame = FrameState::fit(&scene, [201, 101], ViewLayout::World, 0);
+        frame.show_grid = false;
+        frame.show_legend = false;
+        frame.world_camera.center = glam::DVec2::ZERO;
+        frame.world_camera.metres_per_px = metres_per_px;
+        let image = off.render(&frame).expect("render");
+        let bg = image.pixel(0, 0);
+        let ink = Theme::light().reference.to_rgba8()[0];
+        // Coverage-weighted width of the line in the middle column.
+        let width: f64 = (0..image.height)
+            .map(|y| {
+                let p = image.pixel(100, y);
+                f64::from(bg[0].abs_diff(p[0])) / f64::from(bg[0].abs_diff(ink).max(1))
+            })
+            .sum();
+        widths.push(width);
+    }
+    for w in &widths {
+        assert!((w - widths[0]).abs() < 0.1, "widths {widths:?}");
+        assert!(
+            (3.5..4.5).contains(w),
+            "reference line is 4 px wide: {widths:?}"
+        );
+    }
+}
+
+#[test]
+fn phase_only_hidpi() {
+    let scene = demo_scene(&DemoParams::default());
+    let Some(mut off) = offscreen(&scene, 960, 960) else {
+        return;
+    };
+    let mut frame = FrameState::fit(&scene, [960, 960], ViewLayout::Phase, 1200);
+    frame.scale = 2.0;
+    frame.refit(&scene);
+    let image = off.render(&frame).expect("render");
+    write_png(out_dir().join("phase_960_scale2.png"), &image).expect("png");
 }

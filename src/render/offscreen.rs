@@ -34,7 +34,9 @@ impl Headless {
 
     /// Async version of [`Headless::new`].
     pub async fn new_async() -> Result<Self, RenderError> {
-        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle());
+        // WGPU_BACKEND=gl|vulkan, WGPU_ADAPTER_NAME=... are honoured.
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapter = instance
             .request_adapter(&wgpu::RequestAdapterOptions {
                 power_preference: wgpu::PowerPreference::HighPerformance,
@@ -236,8 +238,18 @@ pub struct OffscreenRenderer {
 impl OffscreenRenderer {
     /// Headless device, a `width × height` target, MSAA 4x where supported, and `scene` uploaded.
     pub fn new(scene: &SceneInput, width: u32, height: u32) -> Result<Self, RenderError> {
+        Self::with_samples(scene, width, height, 4)
+    }
+
+    /// Like [`OffscreenRenderer::new`] with at most `samples` MSAA samples (1: off).
+    pub fn with_samples(
+        scene: &SceneInput,
+        width: u32,
+        height: u32,
+        samples: u32,
+    ) -> Result<Self, RenderError> {
         let gpu = Headless::new()?;
-        let samples = gpu.sample_count(OFFSCREEN_FORMAT, 4);
+        let samples = gpu.sample_count(OFFSCREEN_FORMAT, samples);
         let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT, samples);
         renderer.set_scene(&gpu.device, &gpu.queue, scene);
         let target = OffscreenTarget::new(&gpu.device, width, height)?;
@@ -253,9 +265,15 @@ impl OffscreenRenderer {
         let mut frame = frame.clone();
         frame.size_px = self.target.size();
         let (device, queue) = (&self.gpu.device, &self.gpu.queue);
+        // Report validation errors as values instead of the default panic.
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
         self.renderer.prepare(device, queue, &frame);
         self.renderer.render(device, queue, &self.target.view);
-        self.target.read_rgba8(device, queue)
+        let image = self.target.read_rgba8(device, queue);
+        if let Some(error) = pollster::block_on(scope.pop()) {
+            return Err(RenderError::Gpu(error.to_string()));
+        }
+        image
     }
 }
 
