@@ -371,7 +371,12 @@ impl Painter<'_> {
             ]
         };
         for m in Mode::ALL {
-            rows.push((Swatch::Line(t.mode(m), 3.0), format!("N: {}", m.label())));
+            let label = if m == Mode::Off {
+                format!("N: {} (• at rest)", m.label())
+            } else {
+                format!("N: {}", m.label())
+            };
+            rows.push((Swatch::Line(t.mode(m), 3.0), label));
         }
         rows.push((Swatch::Box(t.set_inside), set_name.into()));
         if scene.predicted.is_some() && !compact {

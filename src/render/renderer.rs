@@ -7,9 +7,9 @@ use glam::{DVec2, Mat4, Vec3};
 use super::frame::{view_rects, FrameState, ViewKind, ViewRect};
 use super::gpu::{DrawUniform, GpuTrail, GrowBuffer, UNIFORM_SLOT};
 use super::grid::{grid_steps, multiples};
-use super::lod::{LinePoint, LodTrail};
+use super::lod::{LinePoint, LodTrail, PEN_UP};
 use super::overlay::Overlay;
-use super::scene::{SceneInput, SwitchSet, TrailSample};
+use super::scene::{Mode, SceneInput, SwitchSet, TrailSample};
 use super::theme::{Rgba, Theme};
 
 const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
@@ -45,6 +45,8 @@ enum Trail {
 enum Source {
     /// Per-frame line points (grid, markers, link).
     ScratchLines,
+    /// Rest markers of N.
+    Rests,
     /// Raw samples of a trail.
     TrailRaw(Trail),
     /// A simplified level of a trail.
@@ -86,6 +88,47 @@ struct GpuScene {
     origin: DVec2,
     /// Indexed by [`Trail`]; the predicted path may be absent.
     trails: Vec<Option<GpuTrail>>,
+    /// Where N comes to rest (control switched off): two points per event.
+    rests: RestMarkers,
+}
+
+/// Positions of N where a control-off interval starts, as zero-length segments
+/// (`p`, `p` pen-up) so that one instance per event draws a dot.
+struct RestMarkers {
+    points: Vec<LinePoint>,
+    /// Sample index of each event (increasing).
+    samples: Vec<usize>,
+    buffer: GrowBuffer,
+}
+
+impl RestMarkers {
+    fn extend(
+        &mut self,
+        first_index: usize,
+        samples: &[TrailSample],
+        previous: Option<Mode>,
+        rel: &impl Fn([f64; 2]) -> [f32; 2],
+    ) {
+        let mut previous = previous;
+        for (j, s) in samples.iter().enumerate() {
+            if s.mode == Mode::Off && previous != Some(Mode::Off) {
+                let p = LinePoint::new(rel(s.n), Mode::Off.index());
+                self.points.push(p);
+                self.points.push(LinePoint {
+                    style: p.style | PEN_UP,
+                    ..p
+                });
+                self.samples.push(first_index + j);
+            }
+            previous = Some(s.mode);
+        }
+    }
+
+    /// Instances drawing the events up to sample `upto`.
+    fn instances(&self, upto: usize) -> u32 {
+        let events = self.samples.partition_point(|&j| j <= upto) as u32;
+        (2 * events).saturating_sub(1)
+    }
 }
 
 struct StaticBuffers {
@@ -329,10 +372,20 @@ impl Renderer {
         };
         trails.push(Some(path(&scene.reference_path)));
         trails.push(scene.predicted.as_deref().map(path));
+        let mut rests = RestMarkers {
+            points: Vec::new(),
+            samples: Vec::new(),
+            buffer: GrowBuffer::new(device, "rest markers", 4096),
+        };
+        rests.extend(0, &scene.samples, None, &rel);
+        rests
+            .buffer
+            .sync(device, queue, bytemuck::cast_slice(&rests.points), true);
         self.scene = Some(GpuScene {
             input: scene.clone(),
             origin,
             trails,
+            rests,
         });
     }
 
@@ -359,6 +412,15 @@ impl Renderer {
                 samples.iter().map(|s| trail_point(trail, s, &rel)),
             );
         }
+        let previous = scene.input.samples.last().map(|s| s.mode);
+        let first = scene.input.samples.len();
+        scene.rests.extend(first, samples, previous, &rel);
+        scene.rests.buffer.sync(
+            device,
+            queue,
+            bytemuck::cast_slice(&scene.rests.points),
+            false,
+        );
         scene.input.samples.extend_from_slice(samples);
     }
 
@@ -580,6 +642,7 @@ fn source_buffer<'a>(
 ) -> Option<&'a wgpu::Buffer> {
     Some(match source {
         Source::ScratchLines => &scratch.buffer,
+        Source::Rests => &scene.rests.buffer.buffer,
         Source::TrailRaw(t) => &scene.trails.get(t as usize)?.as_ref()?.raw.buffer,
         Source::TrailLevel(t, k) => {
             &scene
@@ -705,6 +768,7 @@ mod width {
     pub const N_TRAIL: f32 = 2.5;
     pub const SET: f32 = 1.5;
     pub const ROBOT: f32 = 1.5;
+    pub const REST: f32 = 5.0;
 }
 
 impl DrawBuilder<'_> {
@@ -944,6 +1008,11 @@ impl DrawBuilder<'_> {
         self.trail(view, scene, Trail::M, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.text, width::N_TRAIL, rect);
         self.trail(view, scene, Trail::N, upto, mpp, u);
+        // N does not move while control is off: mark where it rests.
+        let mut u = self.uniform(clip_from_world, theme.text, width::REST, rect);
+        u.use_palette = 1;
+        let n = scene.rests.instances(upto);
+        self.push(view, Source::Rests, false, 0, n, u);
 
         // Robot, to scale, in the body frame.
         let w = scene.input.drawn_robot_width() as f32;
