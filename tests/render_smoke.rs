@@ -70,7 +70,16 @@ fn figure_1280x720_light_and_dark() {
             &image,
         )
         .expect("png");
-    } // Without MSAA lines keep their analytic anti-aliasing.
+    }
+    let frame = FrameState::fit(
+        &scene,
+        [1280, 720],
+        ViewLayout::World,
+        scene.samples.len() * 3 / 4,
+    );
+    let image = off.render(&frame).expect("render");
+    write_png(out_dir().join("figure_1280x720_world.png"), &image).expect("png");
+    // Without MSAA lines keep their analytic anti-aliasing.
     let mut no_msaa = OffscreenRenderer::with_samples(&scene, 1280, 720, 1).expect("renderer");
     assert_eq!(no_msaa.renderer.sample_count(), 1);
     let frame = FrameState::fit(
@@ -159,4 +168,41 @@ fn phase_only_hidpi() {
     frame.refit(&scene);
     let image = off.render(&frame).expect("render");
     write_png(out_dir().join("phase_960_scale2.png"), &image).expect("png");
+}
+
+/// Readback strips the 256-byte row padding correctly: a vertical line stays
+/// vertical at an odd width (a wrong pitch would shear it).
+#[test]
+fn odd_width_readback_is_not_sheared() {
+    use intertrack::render::SceneInput;
+    let scene = SceneInput {
+        reference_path: vec![[0.0, -10.0], [0.0, 10.0]],
+        d: 0.2,
+        rho: 1.0,
+        ..SceneInput::default()
+    };
+    let (w, h) = (481, 271);
+    let Some(mut off) = offscreen(&scene, w, h) else {
+        return;
+    };
+    let mut frame = FrameState::fit(&scene, [w, h], ViewLayout::World, 0);
+    frame.show_grid = false;
+    frame.show_legend = false;
+    frame.world_camera.center = glam::DVec2::new(0.3, 0.0);
+    frame.world_camera.metres_per_px = 0.01;
+    let image = off.render(&frame).expect("render");
+    let bg = image.pixel(0, 0);
+    let centroid = |y: u32| {
+        let (mut sum, mut wsum) = (0.0, 0.0);
+        for x in 0..w {
+            let d = f64::from(bg[0].abs_diff(image.pixel(x, y)[0]));
+            sum += d * f64::from(x);
+            wsum += d;
+        }
+        sum / wsum
+    };
+    let (top, bottom) = (centroid(5), centroid(h - 6));
+    // x = 0 is 30 px left of the centre column (240.5).
+    assert!((top - 210.5).abs() < 0.6, "top {top}");
+    assert!((top - bottom).abs() < 0.05, "top {top} bottom {bottom}");
 }
