@@ -196,7 +196,9 @@ impl Painter<'_> {
                     );
                 }
                 if frame.show_legend && area.width() >= 300.0 && area.height() >= 200.0 {
-                    self.legend(area, scene);
+                    let robot =
+                        sample.map(|s| self.pt_from_world(cam, r, DVec2::new(s.m[0], s.m[1])));
+                    self.legend(area, scene, robot);
                 }
                 if let Some(s) = sample {
                     let txt = format!("t = {:.2} s\n|NP| = {:.3} m", s.t, s.e[0].hypot(s.e[1]));
@@ -310,7 +312,9 @@ impl Painter<'_> {
 
     fn scale_bar(&self, cam: &Camera2d, area: Rect) {
         let pt_per_m = 1.0 / (cam.metres_per_px * f64::from(self.ppp));
-        let len_m = nice_floor(140.0 / pt_per_m);
+        // At most 140 pt, and at most a fifth of the view width.
+        let max_pt = f64::from(area.width() * 0.2).min(140.0);
+        let len_m = nice_floor(max_pt / pt_per_m);
         let len_pt = (len_m * pt_per_m) as f32;
         let right = Pos2::new(area.right() - 16.0, area.bottom() - 26.0);
         let left = right - Vec2::new(len_pt, 0.0);
@@ -346,7 +350,9 @@ impl Painter<'_> {
         );
     }
 
-    fn legend(&self, area: Rect, scene: &SceneInput) {
+    /// The legend, top-left; bottom-left instead when the robot (at `robot`, points)
+    /// would be hidden under it.
+    fn legend(&self, area: Rect, scene: &SceneInput, robot: Option<Pos2>) {
         let t = self.theme;
         // Compact legend in small views.
         let (font, row) = if area.height() < 420.0 {
@@ -382,7 +388,6 @@ impl Painter<'_> {
         if scene.predicted.is_some() && !compact {
             rows.push((Swatch::Dashed(t.predicted, 1.5), "predicted path".into()));
         }
-        let origin = area.left_top() + Vec2::new(40.0, 34.0);
         let width = rows
             .iter()
             .map(|(_, s)| {
@@ -393,10 +398,17 @@ impl Painter<'_> {
             })
             .fold(0.0, f32::max)
             + row * 2.0;
-        let panel = Rect::from_min_size(
-            origin,
-            Vec2::new(width + 8.0, row * rows.len() as f32 + 8.0),
-        );
+        let size = Vec2::new(width + 8.0, row * rows.len() as f32 + 8.0);
+        let top = Rect::from_min_size(area.left_top() + Vec2::new(40.0, 34.0), size);
+        let bottom =
+            Rect::from_min_size(area.left_bottom() + Vec2::new(40.0, -26.0 - size.y), size);
+        let hides_robot = |r: Rect| robot.is_some_and(|p| r.expand(24.0).contains(p));
+        let panel = if hides_robot(top) && !hides_robot(bottom) && bottom.top() > top.bottom() {
+            bottom
+        } else {
+            top
+        };
+        let origin = panel.min;
         self.p.rect(
             panel,
             4.0,
