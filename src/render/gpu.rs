@@ -80,7 +80,8 @@ impl GrowBuffer {
     }
 
     /// Makes the GPU copy equal to `data`, assuming previously synced data is a
-    /// prefix of it (append-only). Set `rewrite` to upload everything anyway.
+    /// prefix of it (append-only, except for the last 16 bytes, which are sent
+    /// again). Set `rewrite` to upload everything anyway.
     pub fn sync(&mut self, device: &wgpu::Device, queue: &wgpu::Queue, data: &[u8], rewrite: bool) {
         let len = data.len() as u64;
         // One spare point after the end keeps the "next point" binding (offset 16) valid.
@@ -93,7 +94,9 @@ impl GrowBuffer {
         let start = if rewrite || self.uploaded_bytes > len {
             0
         } else {
-            self.uploaded_bytes
+            // The last uploaded point is re-sent: appending a LOD chunk may change
+            // its pen state (see `lod::Level`).
+            self.uploaded_bytes.saturating_sub(16)
         };
         // write_buffer needs 4-byte multiples; our vertex types are 8 or 16 bytes.
         if len > start {
