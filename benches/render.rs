@@ -37,10 +37,11 @@ fn frames(c: &mut Criterion) {
     group.sample_size(30);
     for t_end in [20.0, 2000.0] {
         let s = scenario(t_end);
-        let mut frames = match SceneFrames::new(&s, 0.01, &job(FrameTimes::At(t_end), "x.png".into())) {
-            Ok(f) => f,
-            Err(e) => panic!("{e}"),
-        };
+        let mut frames =
+            match SceneFrames::new(&s, 0.01, &job(FrameTimes::At(t_end), "x.png".into())) {
+                Ok(f) => f,
+                Err(e) => panic!("{e}"),
+            };
         group.bench_with_input(BenchmarkId::new("history_s", t_end), &t_end, |b, &t| {
             b.iter(|| black_box(frames.image_at(t).expect("frame")))
         });
@@ -57,7 +58,14 @@ fn frames(c: &mut Criterion) {
     group.bench_function("60_frames_full_20s_trails", |b| {
         b.iter(|| {
             let _ = std::fs::remove_dir_all(&dir);
-            let j = job(FrameTimes::Range { from: 18.0, to: 19.99, fps: 30.0 }, dir.clone());
+            let j = job(
+                FrameTimes::Range {
+                    from: 18.0,
+                    to: 19.99,
+                    fps: 30.0,
+                },
+                dir.clone(),
+            );
             headless::render(&s, &j).expect("render")
         })
     });

@@ -12,7 +12,12 @@ fn intertrack(args: &[&str]) -> Output {
 }
 
 fn ok(o: &Output) {
-    assert!(o.status.success(), "exit {:?}: {}", o.status.code(), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "exit {:?}: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -22,8 +27,16 @@ fn png_frame_is_written_and_deterministic() {
     let b = dir.path().join("b.png");
     for out in [&a, &b] {
         ok(&intertrack(&[
-            "render", "--scenario", "assets/scenarios/sliding.toml", "--time", "1.25", "--size", "481x271", "--out",
-            out.to_str().unwrap(), "-q",
+            "render",
+            "--scenario",
+            "assets/scenarios/sliding.toml",
+            "--time",
+            "1.25",
+            "--size",
+            "481x271",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
         ]));
     }
     let (a, b) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
@@ -42,8 +55,20 @@ fn sequences_to_gif_apng_and_directory() {
     let frames = dir.path().join("frames");
     for out in [&gif, &apng, &frames] {
         ok(&intertrack(&[
-            "render", "--scenario", "assets/scenarios/sliding.toml", "--from", "1", "--to", "1.5", "--fps", "10",
-            "--size", "320x180", "--out", out.to_str().unwrap(), "-q",
+            "render",
+            "--scenario",
+            "assets/scenarios/sliding.toml",
+            "--from",
+            "1",
+            "--to",
+            "1.5",
+            "--fps",
+            "10",
+            "--size",
+            "320x180",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
         ]));
     }
     assert_eq!(&std::fs::read(&gif).unwrap()[..6], b"GIF89a");
@@ -55,7 +80,10 @@ fn sequences_to_gif_apng_and_directory() {
     assert!(frames.join("frame_00000.png").exists() && frames.join("frame_00005.png").exists());
     let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&apng).unwrap()));
     let reader = decoder.read_info().unwrap();
-    assert_eq!(reader.info().animation_control().map(|a| a.num_frames), Some(6));
+    assert_eq!(
+        reader.info().animation_control().map(|a| a.num_frames),
+        Some(6)
+    );
     // Only the outputs: no temporary files left.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 3);
 }
@@ -80,14 +108,28 @@ fn bad_render_requests_exit_2_and_write_nothing() {
         full.extend(args.iter());
         full.extend(["--out", o]);
         let r = intertrack(&full);
-        assert_eq!(r.status.code(), Some(2), "{args:?}: {}", String::from_utf8_lossy(&r.stderr));
-        assert!(String::from_utf8_lossy(&r.stderr).contains(needle), "{args:?}");
+        assert_eq!(
+            r.status.code(),
+            Some(2),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        assert!(
+            String::from_utf8_lossy(&r.stderr).contains(needle),
+            "{args:?}"
+        );
         assert!(!out.exists());
     }
-    let r = intertrack(&["render", "--from", "0", "--to", "1", "--fps", "0", "--out", g]);
+    let r = intertrack(&[
+        "render", "--from", "0", "--to", "1", "--fps", "0", "--out", g,
+    ]);
     assert_eq!(r.status.code(), Some(2));
     assert!(!gif.exists());
-    let r = intertrack(&["render", "--out", dir.path().join("x.bmp").to_str().unwrap()]);
+    let r = intertrack(&[
+        "render",
+        "--out",
+        dir.path().join("x.bmp").to_str().unwrap(),
+    ]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains(".bmp"));
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

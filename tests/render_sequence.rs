@@ -16,8 +16,7 @@ fn gif_and_apng_sequences() {
     let mut off = match OffscreenRenderer::new(&scene, w, h) {
         Ok(r) => r,
         Err(e @ RenderError::NoAdapter(_)) => {
-            eprintln!("skipping: {e}");
-            return;
+            panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
         Err(e) => panic!("{e}"),
     };
@@ -66,8 +65,7 @@ fn export_helpers_write_files() {
     };
     match export_still(&scene, &options, 200, dir.join("export_still.png")) {
         Err(e @ RenderError::NoAdapter(_)) => {
-            eprintln!("skipping: {e}");
-            return;
+            panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
         other => other.expect("still"),
     }

@@ -12,13 +12,12 @@ fn out_dir() -> PathBuf {
     dir
 }
 
-/// Headless renderer, or `None` (test skipped with a message) when no adapter exists.
+/// Headless renderer; without an adapter the test fails (it never skips).
 fn offscreen(scene: &intertrack::render::SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
     match OffscreenRenderer::new(scene, w, h) {
         Ok(r) => Some(r),
         Err(e @ RenderError::NoAdapter(_)) => {
-            eprintln!("skipping: {e}");
-            None
+            panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
         Err(e) => panic!("{e}"),
     }

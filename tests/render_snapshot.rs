@@ -19,8 +19,7 @@ fn offscreen(scene: &SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
     match OffscreenRenderer::new(scene, w, h) {
         Ok(r) => Some(r),
         Err(e @ RenderError::NoAdapter(_)) => {
-            eprintln!("skipping: {e}");
-            None
+            panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
         Err(e) => panic!("{e}"),
     }

@@ -260,6 +260,17 @@ fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
 fn run_render(args: &RenderArgs) -> Result<(), Failure> {
     use crate::headless::{self, FrameTimes, Overlay, RenderJob};
     use crate::render::ViewLayout;
+    // Mesa's implicit Vulkan "device select" layer probes Wayland/X11 for a
+    // default GPU and, on a machine with no display, prints "error:
+    // XDG_RUNTIME_DIR is invalid…". Offscreen rendering picks its own adapter,
+    // so switch the layer off (still single-threaded here; the user's own
+    // setting wins).
+    if std::env::var_os("NODEVICE_SELECT").is_none()
+        && std::env::var_os("WAYLAND_DISPLAY").is_none()
+        && std::env::var_os("DISPLAY").is_none()
+    {
+        std::env::set_var("NODEVICE_SELECT", "1");
+    }
     let scenario = load(&args.scenario, &[])?;
     let sequence = args.from.is_some() || args.to.is_some() || args.fps.is_some();
     let times = if sequence {

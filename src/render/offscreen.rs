@@ -34,18 +34,40 @@ impl Headless {
 
     /// Async version of [`Headless::new`].
     pub async fn new_async() -> Result<Self, RenderError> {
-        // WGPU_BACKEND=gl|vulkan, WGPU_ADAPTER_NAME=... are honoured.
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let adapter = instance
-            .request_adapter(&wgpu::RequestAdapterOptions {
-                power_preference: wgpu::PowerPreference::HighPerformance,
-                force_fallback_adapter: false,
-                compatible_surface: None,
-                apply_limit_buckets: false,
-            })
-            .await
-            .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+        // WGPU_BACKEND=gl|vulkan, WGPU_ADAPTER_NAME=... are honoured. Without
+        // WGPU_BACKEND, try the primary backends (Vulkan, Metal, DX12) first and
+        // only then GL: probing EGL when Vulkan works only prints noise (e.g.
+        // Wayland's "XDG_RUNTIME_DIR is invalid") on headless machines.
+        let attempts: &[Option<wgpu::Backends>] = if std::env::var_os("WGPU_BACKEND").is_some() {
+            &[None]
+        } else {
+            &[Some(wgpu::Backends::PRIMARY), Some(wgpu::Backends::GL)]
+        };
+        let mut last_error = String::from("no backend tried");
+        let mut found = None;
+        for backends in attempts {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+            if let Some(b) = backends {
+                desc.backends = *b;
+            }
+            let instance = wgpu::Instance::new(desc);
+            match instance
+                .request_adapter(&wgpu::RequestAdapterOptions {
+                    power_preference: wgpu::PowerPreference::HighPerformance,
+                    force_fallback_adapter: false,
+                    compatible_surface: None,
+                    apply_limit_buckets: false,
+                })
+                .await
+            {
+                Ok(adapter) => {
+                    found = Some((instance, adapter));
+                    break;
+                }
+                Err(e) => last_error = e.to_string(),
+            }
+        }
+        let (instance, adapter) = found.ok_or(RenderError::NoAdapter(last_error))?;
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("intertrack headless"),

@@ -975,7 +975,7 @@ impl DrawBuilder<'_> {
                 0.0,
             )
         };
-        let inside = scene.input.set.contains(s.e, scene.input.rho);
+        let inside = scene.input.in_set(&s);
         let set_color = if inside {
             theme.set_inside
         } else {
@@ -1115,7 +1115,7 @@ impl DrawBuilder<'_> {
             .len()
             .checked_sub(1)
             .map(|last| frame.sample.min(last));
-        let inside = upto.is_some_and(|j| scene.input.set.contains(samples[j].e, scene.input.rho));
+        let inside = upto.is_some_and(|j| scene.input.in_set(&samples[j]));
         let set_color = if inside {
             theme.set_inside
         } else {

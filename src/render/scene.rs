@@ -109,6 +109,13 @@ pub struct SceneInput {
 }
 
 impl SceneInput {
+    /// Whether the error of `sample` is in the (closed) switching set. A
+    /// sliding sample is on its boundary, hence in the set, even where
+    /// rounding puts the sampled error a hair outside.
+    pub fn in_set(&self, sample: &TrailSample) -> bool {
+        sample.mode == Mode::Sliding || self.set.contains(sample.e, self.rho)
+    }
+
     /// The width the robot is drawn with, in metres.
     pub fn drawn_robot_width(&self) -> f64 {
         match self.robot_width {
