@@ -20,7 +20,7 @@ fn scenario(t_end: f64) -> Scenario {
     }
 }
 
-fn job(times: FrameTimes, out: PathBuf) -> RenderJob {
+fn job(times: FrameTimes, out: PathBuf, msaa: u32) -> RenderJob {
     RenderJob {
         times,
         size: [1280, 720],
@@ -29,22 +29,26 @@ fn job(times: FrameTimes, out: PathBuf) -> RenderJob {
         dark: false,
         out,
         quiet: true,
+        msaa,
     }
 }
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("frame_1280x720_render_readback");
-    group.sample_size(30);
-    for t_end in [20.0, 2000.0] {
-        let s = scenario(t_end);
-        let mut frames =
-            match SceneFrames::new(&s, 0.01, &job(FrameTimes::At(t_end), "x.png".into())) {
+    group.sample_size(20);
+    for msaa in [4, 1] {
+        for t_end in [20.0, 2000.0] {
+            let s = scenario(t_end);
+            let j = job(FrameTimes::At(t_end), "x.png".into(), msaa);
+            let mut frames = match SceneFrames::new(&s, 0.01, &j) {
                 Ok(f) => f,
                 Err(e) => panic!("{e}"),
             };
-        group.bench_with_input(BenchmarkId::new("history_s", t_end), &t_end, |b, &t| {
-            b.iter(|| black_box(frames.image_at(t).expect("frame")))
-        });
+            let id = BenchmarkId::new(format!("msaa{msaa}_history_s"), t_end);
+            group.bench_with_input(id, &t_end, |b, &t| {
+                b.iter(|| black_box(frames.image_at(t).expect("frame")))
+            });
+        }
     }
     group.finish();
 
@@ -55,20 +59,19 @@ fn frames(c: &mut Criterion) {
     group.throughput(Throughput::Elements(60));
     let s = scenario(20.0);
     let dir = std::env::temp_dir().join(format!("intertrack-bench-{}", std::process::id()));
-    group.bench_function("60_frames_full_20s_trails", |b| {
-        b.iter(|| {
-            let _ = std::fs::remove_dir_all(&dir);
-            let j = job(
-                FrameTimes::Range {
+    for msaa in [4, 1] {
+        group.bench_function(format!("msaa{msaa}_60_frames_full_20s_trails"), |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&dir);
+                let times = FrameTimes::Range {
                     from: 18.0,
                     to: 19.99,
                     fps: 30.0,
-                },
-                dir.clone(),
-            );
-            headless::render(&s, &j).expect("render")
-        })
-    });
+                };
+                headless::render(&s, &job(times, dir.clone(), msaa)).expect("render")
+            })
+        });
+    }
     let _ = std::fs::remove_dir_all(&dir);
     group.finish();
 }

@@ -36,6 +36,7 @@ fn frame(s: &Scenario, t: f64, view: ViewLayout, overlay: Overlay, dark: bool) -
         dark,
         out: PathBuf::from("unused.png"),
         quiet: true,
+        msaa: 4,
     };
     let mut frames = match SceneFrames::new(s, s.options.sample_dt, &job) {
         Ok(f) => f,

@@ -85,6 +85,10 @@ struct RenderArgs {
     /// a.png (one frame), a directory (frame_00000.png, …), a.gif, a.apng or a.mp4.
     #[arg(long, value_name = "PATH", default_value = "frame.png")]
     out: PathBuf,
+    /// Multisampling: 4 smooths filled shapes and text, 1 renders about twice
+    /// as fast on a software rasterizer (lines are anti-aliased either way).
+    #[arg(long, value_name = "1|4", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
+    msaa: u32,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -258,6 +262,12 @@ fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
 }
 
 fn run_render(args: &RenderArgs) -> Result<(), Failure> {
+    if args.msaa != 1 && args.msaa != 4 {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--msaa {}: must be 1 or 4",
+            args.msaa
+        )));
+    }
     use crate::headless::{self, FrameTimes, Overlay, RenderJob};
     use crate::render::ViewLayout;
     // Mesa's implicit Vulkan "device select" layer probes Wayland/X11 for a
@@ -298,6 +308,7 @@ fn run_render(args: &RenderArgs) -> Result<(), Failure> {
         dark: matches!(args.theme, ThemeArg::Dark),
         out: args.out.clone(),
         quiet: args.quiet,
+        msaa: args.msaa,
     };
     match headless::render(&scenario, &job) {
         Ok(report) => {

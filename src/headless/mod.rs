@@ -99,6 +99,10 @@ pub struct RenderJob {
     pub out: PathBuf,
     /// No progress bar.
     pub quiet: bool,
+    /// MSAA samples: 4 (default) smooths filled shapes and text; 1 is about
+    /// twice as fast on software rasterizers (lines are anti-aliased
+    /// analytically either way).
+    pub msaa: u32,
 }
 
 /// What kind of file(s) an output path asks for.
@@ -346,7 +350,7 @@ impl SceneFrames {
         options.sample_dt = sample_dt;
         let run = simulate(&scenario.problem, &options)?;
         let scene = scene_input(scenario, &run);
-        let off = OffscreenRenderer::new(&scene, job.size[0], job.size[1])?;
+        let off = OffscreenRenderer::with_samples(&scene, job.size[0], job.size[1], job.msaa)?;
         let mut frame = FrameState::fit(&scene, job.size, job.view, 0);
         frame.theme = if job.dark {
             Theme::dark()
