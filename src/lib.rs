@@ -10,6 +10,7 @@
 //! - [`output`]: CSV and JSON writers, written atomically (sim);
 //! - [`render`]: the wgpu renderer; knows nothing of the simulation;
 //! - [`headless`]: offscreen frames, sequences and animations (sim, render);
+//! - [`ui`]: the interactive tuning app (sim, scenario, render, headless);
 //! - [`cli`]: the command-line front end (all of the above).
 
 pub mod cli;
@@ -18,3 +19,4 @@ pub mod output;
 pub mod render;
 pub mod scenario;
 pub mod sim;
+pub mod ui;

@@ -51,6 +51,38 @@ enum Command {
     /// the Ωρ box around P turned with the robot, and the predicted path; the
     /// phase view shows the error (ẽx, ẽy) with Ωρ and the inscribed disc.
     Render(RenderArgs),
+    /// Open the interactive tuning app (the default with no subcommand).
+    ///
+    /// Sliders re-simulate the whole horizon on every change; the theorem
+    /// panel, plots and scene follow live. Needs a display; without one use
+    /// `intertrack render`.
+    Gui(GuiArgs),
+}
+
+#[derive(Args, Debug, Default)]
+struct GuiArgs {
+    /// Scenario file (TOML). Default: the last one used, else the paper's example.
+    #[arg(long, value_name = "FILE")]
+    scenario: Option<PathBuf>,
+    /// Override a scenario value, e.g. --set rho=12 (as for simulate).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Inner window size in points, e.g. 1280x800.
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<[u32; 2]>,
+    /// Start playing at once.
+    #[arg(long)]
+    play: bool,
+    /// Quit after this many seconds (wall clock).
+    #[arg(long, value_name = "SECONDS")]
+    exit_after: Option<f64>,
+    /// Save the whole window's last frame to this PNG before quitting
+    /// (with --exit-after, or when the window is closed).
+    #[arg(long, value_name = "FILE")]
+    screenshot: Option<PathBuf>,
+    /// Do not read or write the remembered settings.
+    #[arg(long)]
+    no_remember: bool,
 }
 
 #[derive(Args, Debug)]
@@ -175,11 +207,8 @@ pub fn main() -> ExitCode {
         Some(Command::Simulate(args)) => run_simulate(&args),
         Some(Command::Check(args)) => run_check(&args),
         Some(Command::Render(args)) => run_render(&args),
-        None => {
-            let mut cmd = <Cli as clap::CommandFactory>::command();
-            let _ = cmd.print_help();
-            return ExitCode::from(2);
-        }
+        Some(Command::Gui(args)) => run_gui(&args),
+        None => run_gui(&GuiArgs::default()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -210,6 +239,50 @@ fn load(args: &ScenarioArgs, extra: &[(&str, &Option<String>)]) -> Result<Scenar
         None => Scenario::from_toml_str(PAPER_TOML, "<built-in paper.toml>", &sets)?,
     };
     Ok(scenario)
+}
+
+fn run_gui(args: &GuiArgs) -> Result<(), Failure> {
+    if let Some(s) = args.exit_after {
+        if !(s.is_finite() && s >= 0.0) {
+            return Err(Failure::Input(anyhow::anyhow!(
+                "--exit-after {s}: must be a number of seconds ≥ 0"
+            )));
+        }
+    }
+    if let Some(path) = &args.screenshot {
+        check_writable(path)?;
+    }
+    let scenario = match (&args.scenario, args.sets.is_empty()) {
+        (Some(path), _) => Some(Scenario::load(path, &args.sets)?),
+        (None, false) => Some(load(
+            &ScenarioArgs {
+                scenario: None,
+                sets: args.sets.clone(),
+                t_end: None,
+            },
+            &[],
+        )?),
+        (None, true) => None,
+    };
+    let options = crate::ui::GuiOptions {
+        scenario,
+        scenario_path: args.scenario.clone(),
+        size: args.size,
+        play: args.play,
+        exit_after: args.exit_after,
+        screenshot: args.screenshot.clone(),
+        settings_path: if args.no_remember {
+            None
+        } else {
+            crate::ui::settings::Settings::default_path()
+        },
+    };
+    crate::ui::run(options).map_err(|e| match e {
+        crate::ui::UiError::NoDisplay(_) | crate::ui::UiError::Gpu(_) => {
+            Failure::Input(anyhow::Error::new(e))
+        }
+        _ => Failure::Run(anyhow::Error::new(e)),
+    })
 }
 
 fn run(scenario: &Scenario) -> Result<Run, Failure> {

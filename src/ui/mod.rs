@@ -1,0 +1,37 @@
+//! The interactive tuning app (`intertrack gui`).
+//!
+//! - [`model`]: the state as plain Rust — parameters → scenario → run, the
+//!   playback clock, the theorem panel's text. Testable without a window.
+//! - [`panels`]: the view — egui panels that show and edit the model; the
+//!   scene arrives as a texture id, requests leave as [`panels::Action`]s.
+//! - [`app`]: the winit glue — window, wgpu surface, egui-winit input,
+//!   egui-wgpu, and our [`crate::render::Renderer`] drawing the scene into an
+//!   offscreen texture shown in the central panel.
+//! - [`capture`]: offscreen targets and readback (screenshots, recordings).
+//! - [`settings`]: what is remembered between runs.
+
+pub mod app;
+pub mod capture;
+pub mod model;
+pub mod panels;
+pub mod settings;
+
+pub use app::{run, GuiOptions};
+pub use model::Model;
+
+/// Why the app could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum UiError {
+    /// No display server to open a window on.
+    #[error("cannot open a window ({0}); without a display use `intertrack render` to draw frames offscreen")]
+    NoDisplay(String),
+    /// The GPU could not be set up for the window.
+    #[error("{0}")]
+    Gpu(String),
+    /// The event loop failed.
+    #[error("the window's event loop failed: {0}")]
+    EventLoop(String),
+    /// A screenshot or recording failed.
+    #[error("capture failed: {0}")]
+    Capture(String),
+}
