@@ -510,7 +510,10 @@ pub fn sanitize(problem: &mut Problem) {
     positive(&mut c.k2, POSITIVE_MIN);
     positive(&mut c.rho, POSITIVE_MIN);
     let r = &mut problem.robot;
-    if !(r.d.abs() >= D_MIN_ABS) {
+    if !r.d.is_finite() {
+        r.d = D_MIN_ABS;
+    }
+    if r.d.abs() < D_MIN_ABS {
         r.d = if r.d < 0.0 { -D_MIN_ABS } else { D_MIN_ABS };
     }
     finite(&mut r.initial.m.x, 0.0);
@@ -650,6 +653,8 @@ pub fn theorem_text(problem: &Problem, run: Option<&Run>) -> TheoremText {
         ));
     }
     for w in &th.warnings {
+        // egui's default fonts lack ẽ (U+1EBD): write the body-frame error as e.
+        let w = w.replace('ẽ', "e");
         lines.push((Tone::Warning, format!("Note: {w}.")));
     }
     match run {

@@ -85,7 +85,7 @@ pub fn show(ui: &mut Ui, model: &mut Model, scene: SceneImage) -> UiOutput {
     egui::Panel::top("menu").show(ui, |ui| top_bar(ui, model, &mut out));
     egui::Panel::bottom("timeline")
         .resizable(true)
-        .default_size(250.0)
+        .default_size(300.0)
         .show(ui, |ui| bottom_panel(ui, model));
     egui::Panel::left("parameters")
         .resizable(true)
@@ -293,14 +293,15 @@ fn slider(
     log: bool,
 ) -> Option<f64> {
     let mut v = value;
-    ui.label(label).on_hover_text(hint);
-    let response = ui.add(
-        egui::Slider::new(&mut v, range)
-            .text(label)
-            .suffix(unit)
-            .logarithmic(log)
-            .max_decimals(4),
-    );
+    let response = ui
+        .add(
+            egui::Slider::new(&mut v, range)
+                .text(label)
+                .suffix(unit)
+                .logarithmic(log)
+                .max_decimals(4),
+        )
+        .on_hover_text(hint);
     ui.end_row();
     // The slider rounds to its decimals even untouched: ignore changes at
     // the level of floating-point noise so that idle frames re-simulate nothing.
@@ -326,7 +327,7 @@ fn parameters_panel(ui: &mut Ui, model: &mut Model) {
                 ui.label("switching set");
                 let mut set = p.controller.set;
                 ui.selectable_value(&mut set, SwitchingSet::Box, "box Ωρ");
-                ui.selectable_value(&mut set, SwitchingSet::Disc, "disc |ẽ| ≤ 1/ρ");
+                ui.selectable_value(&mut set, SwitchingSet::Disc, "disc |e| ≤ 1/ρ");
                 if set != p.controller.set {
                     model.edit(|q| q.controller.set = set);
                 }
@@ -336,7 +337,7 @@ fn parameters_panel(ui: &mut Ui, model: &mut Model) {
                 if let Some(v) = slider(
                     ui,
                     "k1",
-                    "gain on ẽx",
+                    "gain on the body-frame error e_x",
                     c.k1,
                     POSITIVE_MIN..=5.0,
                     " 1/s",
@@ -347,7 +348,7 @@ fn parameters_panel(ui: &mut Ui, model: &mut Model) {
                 if let Some(v) = slider(
                     ui,
                     "k2",
-                    "gain on ẽy",
+                    "gain on the body-frame error e_y",
                     c.k2,
                     POSITIVE_MIN..=10.0,
                     " 1/(m·s)",
@@ -798,22 +799,18 @@ fn metrics_panel(ui: &mut Ui, model: &Model) {
 fn bottom_panel(ui: &mut Ui, model: &mut Model) {
     ui.add_space(4.0);
     ui.horizontal(|ui| {
-        let play = if model.clock.playing {
-            "⏸ Pause"
-        } else {
-            "▶ Play"
-        };
+        let play = if model.clock.playing { "Pause" } else { "Play" };
         if ui.button(play).on_hover_text("Space").clicked() {
             model.toggle_play();
         }
         if ui
-            .button("⏭ Step T")
+            .button("Step T")
             .on_hover_text("one period (→)")
             .clicked()
         {
             model.step_period();
         }
-        if ui.button("⏮ Reset").on_hover_text("R").clicked() {
+        if ui.button("Reset").on_hover_text("R").clicked() {
             model.clock.reset();
         }
         let mut speed = model.clock.speed;
@@ -896,12 +893,12 @@ fn mode_strip(ui: &mut Ui, model: &mut Model) {
 fn plots(ui: &mut Ui, model: &mut Model) {
     let Some(run) = &model.run else { return };
     let t_now = model.clock.t;
-    let height = (ui.available_height() - 8.0).max(80.0);
+    let height = (ui.available_height() - 6.0).max(80.0);
     let width = (ui.available_width() / 3.0 - 8.0).max(120.0);
     let link = egui::Id::unique("plots-x");
     let mut seek: Option<f64> = None;
     let cursor = || {
-        VLine::new("t", t_now)
+        VLine::new("", t_now)
             .color(Color32::from_gray(120))
             .width(1.0)
     };
@@ -917,14 +914,18 @@ fn plots(ui: &mut Ui, model: &mut Model) {
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
             .link_cursor(link, [true, false])
-            .legend(Legend::default())
+            .legend(
+                Legend::default()
+                    .position(egui_plot::Corner::RightTop)
+                    .background_alpha(0.6),
+            )
     };
     ui.horizontal(|ui| {
         let r = base(Plot::new("errors"))
             .x_axis_label("t (s)")
             .show(ui, |pui| {
-                pui.line(Line::new("ẽx (m)", series(&|s| s.e.x)));
-                pui.line(Line::new("ẽy (m)", series(&|s| s.e.y)));
+                pui.line(Line::new("e_x (m)", series(&|s| s.e.x)));
+                pui.line(Line::new("e_y (m)", series(&|s| s.e.y)));
                 pui.vline(cursor());
                 pui.pointer_coordinate()
             });
@@ -940,7 +941,7 @@ fn plots(ui: &mut Ui, model: &mut Model) {
             .y_axis_formatter(|mark, _| format!("1e{:.0}", mark.value))
             .show(ui, |pui| {
                 pui.line(Line::new(
-                    "V = ½|ẽ|² (log)",
+                    "V = |e|²/2",
                     series(&|s| s.lyapunov.max(floor).log10()),
                 ));
                 let env: PlotPoints<'static> = envelope

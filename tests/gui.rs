@@ -1,0 +1,228 @@
+//! The tuning app's logic and panels without a window: the model as plain
+//! Rust, and the real egui panels driven by egui_kittest (pointer drags on
+//! the real sliders).
+
+use egui::accesskit::Role;
+use egui::{Pos2, Vec2};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use intertrack::scenario::Scenario;
+use intertrack::sim::{Reference, Schedule};
+use intertrack::ui::model::{sanitize, theorem_text, Clock, Model};
+use intertrack::ui::panels::{self, SceneImage};
+
+fn intermittent() -> Model {
+    let mut model = Model::new(Scenario::paper());
+    model
+        .load_shipped("intermittent")
+        .expect("shipped scenario");
+    model
+}
+
+fn harness(model: Model) -> Harness<'static, Model> {
+    Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(
+            |ui, model: &mut Model| {
+                let scene = SceneImage {
+                    texture: None,
+                    size_px: [1, 1],
+                };
+                let _ = panels::show(ui, model, scene);
+            },
+            model,
+        )
+}
+
+/// Presses at `from`, moves to `to` in a few steps, releases.
+fn drag(h: &mut Harness<'_, Model>, from: Pos2, to: Pos2) {
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(from + (to - from) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.step();
+    h.step();
+}
+
+fn n_path(model: &Model) -> Vec<[f64; 2]> {
+    let run = model.run.as_ref().expect("a run");
+    run.samples.iter().map(|s| s.n.to_array()).collect()
+}
+
+fn width(model: &Model) -> f64 {
+    match model.problem().schedule {
+        Schedule::Periodic { width, .. } => width,
+        _ => panic!("periodic schedule expected"),
+    }
+}
+
+#[test]
+fn dragging_the_delta_slider_resimulates_the_trajectory() {
+    let model = intermittent();
+    let before = n_path(&model);
+    let width_before = width(&model);
+    let revision = model.revision;
+    let mut h = harness(model);
+    h.run_steps(2);
+    let rect = h.get_by_role_and_label(Role::Slider, "Δ").rect();
+    drag(
+        &mut h,
+        rect.center(),
+        rect.left_center() + Vec2::new(4.0, 0.0),
+    );
+    let model = h.state();
+    let width_after = width(model);
+    assert!(
+        width_after < 0.5 * width_before,
+        "Δ should have dropped: {width_before} → {width_after}"
+    );
+    assert!(model.revision > revision, "the drag re-simulated");
+    let after = n_path(model);
+    assert_eq!(before.len(), after.len());
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-3, "trajectory unchanged (max |ΔN| = {moved})");
+}
+
+#[test]
+fn pushing_the_period_up_breaks_the_theorem_in_the_panel() {
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(2);
+    assert!(h.query_by_label("as the proof needs: held").is_some());
+    assert!(h.query_by_label("as printed: held").is_some());
+    let rect = h.get_by_role_and_label(Role::Slider, "T").rect();
+    drag(
+        &mut h,
+        rect.center(),
+        rect.right_center() - Vec2::new(2.0, 0.0),
+    );
+    let period = h.state().problem().schedule.period();
+    assert!(period > 0.5, "T should have gone up, is {period}");
+    assert!(
+        h.query_by_label("as the proof needs: broken").is_some(),
+        "the panel shows the broken condition"
+    );
+    assert!(h.query_by_label("as printed: broken").is_some());
+    assert!(h
+        .query_by_label_contains("σ ≤ 0: the proof guarantees no decay")
+        .is_some());
+}
+
+#[test]
+fn theorem_text_flips_with_the_period_and_counts_periods() {
+    let mut model = Model::new(Scenario::paper());
+    let held = theorem_text(model.problem(), model.run.as_ref());
+    assert!(held.printed_holds && held.proof_holds);
+    model.edit(|p| {
+        if let Schedule::Periodic { period, .. } = &mut p.schedule {
+            *period = 0.2;
+        }
+    });
+    // Δ = 0.07 still < T: T alone moved.
+    assert!((width(&model) - 0.07).abs() < 1e-15);
+    let broken = theorem_text(model.problem(), model.run.as_ref());
+    assert!(!broken.printed_holds && !broken.proof_holds);
+    assert!(broken.lines.iter().any(|(_, l)| l.contains("BROKEN")));
+
+    let mut model = Model::new(Scenario::paper());
+    model.load_shipped("printed-only").expect("shipped");
+    let t = theorem_text(model.problem(), model.run.as_ref());
+    assert!(t.printed_holds && !t.proof_holds);
+    assert!(t
+        .lines
+        .iter()
+        .any(|(_, l)| l.contains("break the printed bound") && !l.starts_with("0 of")));
+}
+
+#[test]
+fn retuning_keeps_the_playback_time() {
+    let mut model = intermittent();
+    model.clock.seek(3.21);
+    model.edit(|p| p.controller.k1 = 0.4);
+    assert!((model.clock.t - 3.21).abs() < 1e-12);
+    assert_eq!(model.sample_index(), 321);
+}
+
+#[test]
+fn shrinking_the_period_below_delta_clamps_delta() {
+    let mut model = Model::new(Scenario::paper());
+    model.edit(|p| {
+        if let Schedule::Periodic { period, .. } = &mut p.schedule {
+            *period = 0.05;
+        }
+    });
+    let w = width(&model);
+    assert!(w > 0.0 && w < 0.05, "Δ = {w} must lie in (0, T)");
+    assert!(model.run.is_some());
+}
+
+#[test]
+fn sanitized_garbage_is_a_valid_scenario() {
+    let garbage = [f64::NAN, 0.0, -0.0, -5.0, 1e-9, f64::INFINITY];
+    for (i, &g) in garbage.iter().enumerate() {
+        let mut scenario = Scenario::paper();
+        let p = &mut scenario.problem;
+        p.controller.k1 = g;
+        p.controller.k2 = g;
+        p.controller.rho = g;
+        p.robot.d = g;
+        p.robot.initial.theta = g;
+        p.schedule = if i % 2 == 0 {
+            Schedule::Periodic {
+                period: g,
+                width: -g,
+            }
+        } else {
+            Schedule::Random {
+                period: 0.1,
+                min: g,
+                max: 0.5 * g,
+                seed: 3,
+            }
+        };
+        p.reference = Reference::Circle {
+            center: glam::DVec2::new(g, 0.0),
+            radius: g,
+            rate: g,
+            phase: 0.0,
+        };
+        sanitize(&mut scenario.problem);
+        let text = scenario.to_toml();
+        let back = Scenario::from_toml_str(&text, "<sanitized>", &[]);
+        assert!(back.is_ok(), "garbage {g}: {:?}\n{text}", back.err());
+        assert!(scenario.problem.robot.d != 0.0);
+    }
+}
+
+#[test]
+fn clock_is_deterministic_on_the_sample_grid() {
+    let mut a = Clock::new(20.0);
+    a.toggle();
+    for _ in 0..100 {
+        a.advance(0.016);
+    }
+    let mut b = Clock::new(20.0);
+    b.seek(a.t);
+    assert_eq!(a.sample_index(0.01, 2001), b.sample_index(0.01, 2001));
+}
+
+#[test]
+fn keyboard_space_plays_and_r_resets() {
+    let mut h = harness(intermittent());
+    h.run_steps(1);
+    h.key_press(egui::Key::Space);
+    h.step();
+    assert!(h.state().clock.playing);
+    h.state_mut().clock.seek(5.0);
+    h.key_press(egui::Key::R);
+    h.step();
+    assert_eq!(h.state().clock.t, 0.0);
+}
