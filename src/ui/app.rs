@@ -46,7 +46,8 @@ pub struct GuiOptions {
 
 /// Opens the window and runs until it is closed.
 pub fn run(options: GuiOptions) -> Result<(), UiError> {
-    let event_loop = EventLoop::new().map_err(|e| UiError::NoDisplay(e.to_string()))?;
+    let event_loop =
+        EventLoop::new().map_err(|e| UiError::NoDisplay(os_message(&e.to_string())))?;
     event_loop.set_control_flow(ControlFlow::Wait);
     let settings = options
         .settings_path
@@ -61,6 +62,15 @@ pub fn run(options: GuiOptions) -> Result<(), UiError> {
         Some(e) => Err(e),
         None => Ok(()),
     }
+}
+
+/// winit's OS errors start with the source location; keep the message.
+fn os_message(text: &str) -> String {
+    text.rsplit_once(".rs:")
+        .and_then(|(_, rest)| rest.split_once(": "))
+        .map_or(text, |(_, message)| message)
+        .trim_end_matches('.')
+        .to_string()
 }
 
 struct Gpu {
@@ -167,7 +177,7 @@ impl App {
         let window = Arc::new(
             event_loop
                 .create_window(attributes)
-                .map_err(|e| UiError::NoDisplay(e.to_string()))?,
+                .map_err(|e| UiError::NoDisplay(os_message(&e.to_string())))?,
         );
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_with_display_handle(
             Box::new(event_loop.owned_display_handle()),

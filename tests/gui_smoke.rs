@@ -1,0 +1,172 @@
+//! Starts the real window under Xvfb (X virtual framebuffer) on Mesa's
+//! software Vulkan, plays for 2 s, and checks the screenshot of the whole
+//! window is a real picture. CI installs Xvfb; without it this test fails
+//! with the command to install it (it never skips).
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use intertrack::render::encode::read_png;
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_intertrack")
+}
+
+/// An Xvfb server on a display number of its own, killed on drop.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Xvfb {
+        let found = Command::new("sh")
+            .args(["-c", "command -v Xvfb"])
+            .output()
+            .map(|o| o.status.success())
+            .unwrap_or(false);
+        assert!(
+            found,
+            "Xvfb is not installed: the GUI smoke test needs it \
+             (apt-get update && apt-get install -y xvfb mesa-vulkan-drivers)"
+        );
+        let base = 90 + (std::process::id() % 500);
+        for n in base..base + 20 {
+            if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
+                || Path::new(&format!("/tmp/.X{n}-lock")).exists()
+            {
+                continue;
+            }
+            let display = format!(":{n}");
+            let mut child = Command::new("Xvfb")
+                .args([&display, "-screen", "0", "1600x1000x24", "-nolisten", "tcp"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .expect("start Xvfb");
+            let started = Instant::now();
+            while started.elapsed() < Duration::from_secs(10) {
+                if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists() {
+                    return Xvfb { child, display };
+                }
+                if let Ok(Some(_)) = child.try_wait() {
+                    break;
+                }
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+        panic!("could not start Xvfb on any display {base}..{}", base + 20);
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn run_with_timeout(mut cmd: Command, limit: Duration) -> (std::process::ExitStatus, String) {
+    let mut child = cmd
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("start intertrack");
+    let started = Instant::now();
+    loop {
+        if let Ok(Some(_)) = child.try_wait() {
+            break;
+        }
+        if started.elapsed() > limit {
+            let _ = child.kill();
+            let out = child.wait_with_output().expect("output");
+            panic!(
+                "intertrack gui did not exit within {limit:?}; stderr:\n{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let out = child.wait_with_output().expect("output");
+    (
+        out.status,
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("intertrack-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    dir
+}
+
+#[test]
+fn window_plays_and_its_screenshot_is_a_real_picture() {
+    let x = Xvfb::start();
+    let dir = temp_dir("gui-smoke");
+    let shot = dir.join("window.png");
+    let mut cmd = Command::new(bin());
+    cmd.args(["gui", "--play", "--exit-after", "2", "--size", "1280x800"])
+        .arg("--screenshot")
+        .arg(&shot)
+        .arg("--scenario")
+        .arg("assets/scenarios/intermittent.toml")
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_CONFIG_HOME", dir.join("config"));
+    let (status, stderr) = run_with_timeout(cmd, Duration::from_secs(180));
+    assert!(status.success(), "gui failed ({status}):\n{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let image = read_png(&shot).expect("a PNG screenshot");
+    assert_eq!((image.width, image.height), (1280, 800), "whole window");
+    let mut colours = std::collections::HashSet::new();
+    for px in image.pixels.chunks_exact(4) {
+        colours.insert([px[0], px[1], px[2]]);
+    }
+    assert!(
+        colours.len() > 500,
+        "only {} distinct colours: the window looks blank",
+        colours.len()
+    );
+    // The scene (centre of the window) is drawn, not a flat fill.
+    let mut centre = std::collections::HashSet::new();
+    for y in 200..500 {
+        for x in 420..900 {
+            centre.insert(image.pixel(x, y));
+        }
+    }
+    assert!(
+        centre.len() > 50,
+        "scene area nearly uniform ({} colours)",
+        centre.len()
+    );
+    // The settings were remembered on exit.
+    assert!(dir.join("config/intertrack/gui.json").exists());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn without_a_display_it_says_so_in_one_line_and_exits_2() {
+    let dir = temp_dir("gui-nodisplay");
+    let out = Command::new(bin())
+        .args(["gui", "--exit-after", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .env("XDG_CONFIG_HOME", dir.join("config"))
+        .output()
+        .expect("run intertrack");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        stderr.contains("intertrack render"),
+        "points to render: {stderr}"
+    );
+    assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+    let _ = std::fs::remove_dir_all(dir);
+}
