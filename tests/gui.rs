@@ -226,3 +226,64 @@ fn keyboard_space_plays_and_r_resets() {
     h.step();
     assert_eq!(h.state().clock.t, 0.0);
 }
+
+/// Screen position (points) of world point `world` in the world view of a
+/// scene image at `image` (the kittest harness has 1 pixel per point).
+fn world_on_screen(model: &Model, image: egui::Rect, world: glam::DVec2) -> Pos2 {
+    use intertrack::render::{view_rects, ViewKind};
+    let size_px = [image.width().round() as u32, image.height().round() as u32];
+    let view = view_rects(model.view.layout, size_px)
+        .into_iter()
+        .find(|r| r.kind == ViewKind::World)
+        .expect("a world view");
+    let px = model.cameras.world.px_from_world(world, view.size());
+    Pos2::new(
+        image.left() + view.x as f32 + px.x as f32,
+        image.top() + view.y as f32 + px.y as f32,
+    )
+}
+
+#[test]
+fn dragging_the_robot_sets_the_start_and_dragging_elsewhere_pans() {
+    let model = intermittent();
+    let start = model.problem().robot.initial;
+    let mut h = harness(model);
+    h.run_steps(2);
+    let image = h.get_by_label("scene view").rect();
+    let m0 = world_on_screen(h.state(), image, start.m);
+    assert!(
+        image.contains(m0),
+        "the start handle {m0:?} is on screen {image:?}"
+    );
+    let mpp = h.state().cameras.world.metres_per_px;
+    drag(&mut h, m0, m0 + Vec2::new(50.0, -30.0));
+    let moved = h.state().problem().robot.initial.m;
+    let image_after = h.get_by_label("scene view").rect();
+    assert_eq!(image, image_after, "the scene view kept its place");
+    assert!(
+        (moved.x - (start.m.x + 50.0 * mpp)).abs() < 3.0 * mpp
+            && (moved.y - (start.m.y + 30.0 * mpp)).abs() < 3.0 * mpp,
+        "M(0) {start:?} → {moved:?}"
+    );
+    assert_eq!(h.state().problem().robot.initial.theta, start.theta);
+
+    // The heading handle: 42 points ahead along θ0; drag it straight up.
+    let m0 = world_on_screen(h.state(), image, moved);
+    let dir = Vec2::new(start.theta.cos() as f32, -(start.theta.sin() as f32));
+    let tip = m0 + dir * 42.0;
+    drag(&mut h, tip, m0 + Vec2::new(0.0, -42.0));
+    let theta = h.state().problem().robot.initial.theta;
+    assert!(
+        (theta - std::f64::consts::FRAC_PI_2).abs() < 0.05,
+        "θ0 = {theta}"
+    );
+
+    // Elsewhere: pan, parameters untouched.
+    let before = h.state().cameras.world.center;
+    let p = h.state().problem().clone();
+    let empty = image.left_top() + Vec2::new(40.0, image.height() - 40.0);
+    drag(&mut h, empty, empty + Vec2::new(20.0, 0.0));
+    let after = h.state().cameras.world.center;
+    assert!(after.x < before.x, "panned right → camera moves left");
+    assert_eq!(h.state().problem(), &p);
+}

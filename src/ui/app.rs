@@ -64,6 +64,43 @@ pub fn run(options: GuiOptions) -> Result<(), UiError> {
     }
 }
 
+/// CPU time per stage of a frame, logged with `INTERTRACK_TIMING`.
+struct StageTimer {
+    on: bool,
+    last: Instant,
+    stages: Vec<(&'static str, f64)>,
+}
+
+impl StageTimer {
+    fn new(on: bool) -> Self {
+        StageTimer {
+            on,
+            last: Instant::now(),
+            stages: Vec::new(),
+        }
+    }
+
+    fn mark(&mut self, name: &'static str) {
+        if self.on {
+            let now = Instant::now();
+            self.stages
+                .push((name, now.duration_since(self.last).as_secs_f64() * 1e3));
+            self.last = now;
+        }
+    }
+
+    fn report(&self) {
+        if self.on {
+            let parts: Vec<String> = self
+                .stages
+                .iter()
+                .map(|(n, ms)| format!("{n} {ms:.1}"))
+                .collect();
+            eprintln!("frame ms: {}", parts.join(", "));
+        }
+    }
+}
+
 /// winit's OS errors start with the source location; keep the message.
 fn os_message(text: &str) -> String {
     text.rsplit_once(".rs:")
@@ -295,7 +332,13 @@ impl App {
             // Minimised: nothing to draw into.
             return Ok(());
         }
+        let mut stages = StageTimer::new(self.timing_log);
         let raw_input = gpu.egui_state.take_egui_input(&gpu.window);
+        self.egui_ctx.set_visuals(if self.model.view.dark {
+            egui::Visuals::dark()
+        } else {
+            egui::Visuals::light()
+        });
         let ppp = self.egui_ctx.pixels_per_point();
         let scene_image = SceneImage {
             texture: gpu.scene_target.as_ref().map(|t| t.egui_id),
@@ -439,6 +482,7 @@ impl App {
                 label: Some("intertrack gui frame"),
             });
         let mut extra = Vec::new();
+        stages.mark("ui");
         if let Some(st) = gpu.scene_target.as_ref() {
             gpu.scene_renderer.prepare(&gpu.device, &gpu.queue, &frame);
             extra =
@@ -447,11 +491,7 @@ impl App {
         }
 
         // egui.
-        self.egui_ctx.set_visuals(if self.model.view.dark {
-            egui::Visuals::dark()
-        } else {
-            egui::Visuals::light()
-        });
+        stages.mark("scene");
         let paint_jobs = self
             .egui_ctx
             .tessellate(full_output.shapes, full_output.pixels_per_point);
@@ -466,6 +506,7 @@ impl App {
             &paint_jobs,
             &screen,
         ));
+        stages.mark("tessellate");
         let surface_texture = match gpu.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
             wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
@@ -534,8 +575,10 @@ impl App {
                 .forget_lifetime();
             gpu.egui_renderer.render(&mut pass, &paint_jobs, &screen);
         }
+        stages.mark("acquire");
         gpu.queue
             .submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
+        stages.mark("submit");
         gpu.scene_renderer.finish_frame();
         for id in &to_free {
             gpu.egui_renderer.free_texture(id);
@@ -544,6 +587,7 @@ impl App {
             gpu.window.pre_present_notify();
             gpu.queue.present(t);
         }
+        stages.mark("present");
         if let (Some(target), Some(path)) = (shot_target, self.pending_window_shot.take()) {
             let result = read_texture_rgba(&gpu.device, &gpu.queue, &target)
                 .map_err(|e| e.to_string())
@@ -565,6 +609,9 @@ impl App {
             }
         }
         self.step_recording()?;
+        if self.frames % 30 == 0 {
+            stages.report();
+        }
         self.frames += 1;
         self.count_fps(now);
         if self.exit_after_shot && self.pending_window_shot.is_none() {

@@ -84,8 +84,8 @@ pub fn show(ui: &mut Ui, model: &mut Model, scene: SceneImage) -> UiOutput {
     }
     egui::Panel::top("menu").show(ui, |ui| top_bar(ui, model, &mut out));
     egui::Panel::bottom("timeline")
-        .resizable(true)
-        .default_size(300.0)
+        .resizable(false)
+        .exact_size(300.0)
         .show(ui, |ui| bottom_panel(ui, model));
     egui::Panel::left("parameters")
         .resizable(true)
@@ -913,6 +913,7 @@ fn plots(ui: &mut Ui, model: &mut Model) {
             .allow_scroll(false)
             .allow_boxed_zoom(false)
             .allow_double_click_reset(false)
+            .y_axis_min_width(40.0)
             .link_cursor(link, [true, false])
             .legend(
                 Legend::default()
@@ -1031,6 +1032,7 @@ fn scene_view(ui: &mut Ui, model: &mut Model, scene: SceneImage, out: &mut UiOut
     ];
     out.scene_size_px = Some(want);
     let response = ui.allocate_rect(rect, Sense::click_and_drag());
+    response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "scene view"));
     match scene.texture {
         Some(id) => {
             let uv = Rect::from_min_max(Pos2::ZERO, Pos2::new(1.0, 1.0));
@@ -1080,7 +1082,8 @@ fn scene_view(ui: &mut Ui, model: &mut Model, scene: SceneImage, out: &mut UiOut
     }
     if response.drag_started() {
         model.drag = None;
-        if let Some(pos) = response.interact_pointer_pos() {
+        let origin = ui.input(|i| i.pointer.press_origin());
+        if let Some(pos) = origin.or(response.interact_pointer_pos()) {
             if let Some((m_pt, tip)) = handles {
                 if pos.distance(tip) < HANDLE_HIT_PT {
                     model.drag = Some(SceneDrag::Heading);
