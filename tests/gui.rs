@@ -287,3 +287,25 @@ fn dragging_the_robot_sets_the_start_and_dragging_elsewhere_pans() {
     assert!(after.x < before.x, "panned right → camera moves left");
     assert_eq!(h.state().problem(), &p);
 }
+
+#[test]
+fn the_baseline_ignores_the_schedule_but_follows_the_start() {
+    let mut model = intermittent();
+    let base = model.baseline.clone().expect("ghost on by default");
+    model.edit(|p| {
+        if let Schedule::Periodic { width, .. } = &mut p.schedule {
+            *width = 0.03;
+        }
+    });
+    assert_eq!(
+        model.baseline.as_ref(),
+        Some(&base),
+        "Δ does not change the baseline"
+    );
+    model.edit(|p| p.robot.initial.m.x += 0.1);
+    assert_ne!(model.baseline.as_ref(), Some(&base), "the start does");
+    let fresh = intertrack::ui::model::baseline_run(&model.scenario).expect("baseline");
+    assert_eq!(model.baseline.as_ref(), Some(&fresh));
+    model.set_ghost(false);
+    assert!(model.baseline.is_none());
+}

@@ -260,6 +260,8 @@ pub struct Model {
     pub sim_error: Option<String>,
     /// The continuous baseline from the same initial state (when the ghost is on).
     pub baseline: Option<Run>,
+    /// What the baseline was computed for (it is reused while this holds).
+    baseline_key: Option<(Problem, crate::sim::SimOptions)>,
     /// Playback.
     pub clock: Clock,
     /// View options.
@@ -295,6 +297,7 @@ impl Model {
             run: None,
             sim_error: None,
             baseline: None,
+            baseline_key: None,
             clock: Clock::new(t_end),
             view: ViewOptions::default(),
             revision: 0,
@@ -341,16 +344,16 @@ impl Model {
             }
         }
         let started = Instant::now();
-        self.baseline = if self.view.ghost {
-            baseline_run(&self.scenario).ok()
-        } else {
-            None
-        };
-        let baseline_ms = if self.view.ghost {
-            started.elapsed().as_secs_f64() * 1e3
-        } else {
-            0.0
-        };
+        let key = baseline_key(&self.scenario);
+        if !self.view.ghost {
+            self.baseline = None;
+            self.baseline_key = None;
+        } else if self.baseline_key.as_ref() != Some(&key) || self.baseline.is_none() {
+            // The continuous baseline ignores the schedule: T and Δ drags skip it.
+            self.baseline = baseline_run(&self.scenario).ok();
+            self.baseline_key = Some(key);
+        }
+        let baseline_ms = started.elapsed().as_secs_f64() * 1e3;
         self.timing = ResimTiming {
             simulate_ms,
             baseline_ms,
@@ -448,6 +451,18 @@ impl Model {
         self.clock
             .step_period(self.scenario.problem.schedule.period());
     }
+}
+
+/// Everything the continuous baseline depends on: the problem with the
+/// schedule (which it ignores) made canonical, and the run settings.
+fn baseline_key(scenario: &Scenario) -> (Problem, crate::sim::SimOptions) {
+    let mut problem = scenario.problem.clone();
+    problem.controller.kind = ControllerKind::Continuous;
+    problem.schedule = Schedule::Periodic {
+        period: 1.0,
+        width: 0.5,
+    };
+    (problem, scenario.options.clone())
 }
 
 /// The continuous baseline of `scenario`: law (3.1) everywhere, same start.
