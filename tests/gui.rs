@@ -309,3 +309,29 @@ fn the_baseline_ignores_the_schedule_but_follows_the_start() {
     model.set_ghost(false);
     assert!(model.baseline.is_none());
 }
+
+#[test]
+fn help_overlay_and_presentation_mode_toggle_from_the_keyboard() {
+    let mut h = harness(intermittent());
+    h.run_steps(1);
+    h.key_press(egui::Key::Questionmark);
+    h.run_steps(2);
+    assert!(h.state().view.help);
+    assert!(
+        h.query_by_label("step one period T").is_some(),
+        "help lists the keys"
+    );
+    h.key_press(egui::Key::Escape);
+    h.step();
+    assert!(!h.state().view.help);
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert!(h.state().view.presentation);
+    assert!(
+        h.query_by_label("Theorem 1, condition (3.3)").is_none(),
+        "panels hidden"
+    );
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert!(h.query_by_label("Theorem 1, condition (3.3)").is_some());
+}

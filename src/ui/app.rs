@@ -615,6 +615,7 @@ impl App {
         self.frames += 1;
         self.count_fps(now);
         if self.exit_after_shot && self.pending_window_shot.is_none() {
+            self.abandon_recording();
             self.save_settings();
             event_loop.exit();
         }
@@ -646,7 +647,8 @@ impl App {
         let dt = self.model.scenario.options.sample_dt;
         let n = self.model.run.as_ref().map_or(0, |r| r.samples.len());
         let mut failed = None;
-        for _ in 0..4 {
+        // A few frames per displayed frame keeps the window responsive.
+        for _ in 0..2 {
             let Some(&t) = rec.times.get(rec.next) else {
                 break;
             };
@@ -701,6 +703,20 @@ impl App {
             };
         }
         Ok(())
+    }
+
+    /// Drops an unfinished recording (and its temporary file) when quitting.
+    fn abandon_recording(&mut self) {
+        if let Some(rec) = self.recording.take() {
+            drop(rec.writer);
+            let _ = std::fs::remove_file(&rec.tmp);
+            eprintln!(
+                "intertrack gui: recording to {} abandoned at frame {}/{}",
+                rec.path.display(),
+                rec.next,
+                rec.times.len()
+            );
+        }
     }
 
     fn save_settings(&mut self) {
@@ -834,6 +850,7 @@ impl ApplicationHandler for App {
         }
         match event {
             WindowEvent::CloseRequested => {
+                self.abandon_recording();
                 self.save_settings();
                 event_loop.exit();
             }

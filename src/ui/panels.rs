@@ -805,7 +805,7 @@ fn bottom_panel(ui: &mut Ui, model: &mut Model) {
         }
         if ui
             .button("Step T")
-            .on_hover_text("one period (→)")
+            .on_hover_text("one period (Right arrow)")
             .clicked()
         {
             model.step_period();
@@ -1150,15 +1150,6 @@ fn scene_view(ui: &mut Ui, model: &mut Model, scene: SceneImage, out: &mut UiOut
             }
         }
     }
-    if model.view.presentation {
-        ui.painter().text(
-            rect.right_bottom() - Vec2::new(8.0, 8.0),
-            egui::Align2::RIGHT_BOTTOM,
-            "P: leave presentation",
-            egui::FontId::proportional(11.0),
-            Color32::from_gray(150),
-        );
-    }
 }
 
 fn help_window(ui: &mut Ui, model: &mut Model) {
@@ -1172,7 +1163,7 @@ fn help_window(ui: &mut Ui, model: &mut Model) {
             egui::Grid::new("help").num_columns(2).show(ui, |ui| {
                 for (k, what) in [
                     ("Space", "play / pause"),
-                    ("→", "step one period T"),
+                    ("Right arrow", "step one period T"),
                     ("R", "reset to t = 0"),
                     ("S", "screenshot of the window"),
                     ("F", "fit the views"),
