@@ -335,3 +335,20 @@ fn help_overlay_and_presentation_mode_toggle_from_the_keyboard() {
     h.run_steps(2);
     assert!(h.query_by_label("Theorem 1, condition (3.3)").is_some());
 }
+
+#[test]
+fn save_then_open_round_trips_the_tuned_scenario() {
+    let dir = std::env::temp_dir().join(format!("intertrack-gui-save-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("tuned.toml");
+    let mut model = intermittent();
+    model.edit(|p| p.controller.k1 = 0.37);
+    model.save(&path).expect("save");
+    let mut other = Model::new(Scenario::paper());
+    other.open(&path).expect("open");
+    assert_eq!(other.problem(), model.problem());
+    assert_eq!(other.path.as_deref(), Some(path.as_path()));
+    assert!(other.open(&dir.join("missing.toml")).is_err());
+    assert!(other.load_shipped("no-such").is_err());
+    let _ = std::fs::remove_dir_all(dir);
+}

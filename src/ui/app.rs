@@ -448,6 +448,7 @@ impl App {
         if self.model.revision != self.uploaded_revision {
             let started = Instant::now();
             let scene = scene_for_upload(&self.model);
+            let convert_ms = started.elapsed().as_secs_f64() * 1e3;
             if let Some(scene) = scene {
                 gpu.scene_renderer
                     .set_scene(&gpu.device, &gpu.queue, &scene);
@@ -456,10 +457,11 @@ impl App {
             if self.timing_log {
                 let t = self.model.timing;
                 eprintln!(
-                    "resim+upload: simulate {:.3} ms, baseline {:.3} ms, upload {:.3} ms, total {:.3} ms",
+                    "resim+upload: simulate {:.3} ms, baseline {:.3} ms, upload {:.3} ms (scene_input {:.3}), total {:.3} ms",
                     t.simulate_ms,
                     t.baseline_ms,
                     upload_ms,
+                    convert_ms,
                     t.simulate_ms + t.baseline_ms + upload_ms
                 );
             }
