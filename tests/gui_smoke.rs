@@ -168,5 +168,16 @@ fn without_a_display_it_says_so_in_one_line_and_exits_2() {
         "points to render: {stderr}"
     );
     assert_eq!(stderr.trim().lines().count(), 1, "one line: {stderr}");
+    // No subcommand opens the app too, and fails the same way.
+    let out = Command::new(bin())
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("WAYLAND_SOCKET")
+        .env("XDG_CONFIG_HOME", dir.join("config"))
+        .output()
+        .expect("run intertrack");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "stderr: {stderr}");
+    assert!(stderr.contains("intertrack render"), "{stderr}");
     let _ = std::fs::remove_dir_all(dir);
 }

@@ -120,6 +120,8 @@ struct Gpu {
     egui_state: egui_winit::State,
     scene_renderer: Renderer,
     scene_target: Option<SceneTarget>,
+    /// The surface must be configured again before the next frame.
+    needs_configure: bool,
 }
 
 struct SceneTarget {
@@ -297,6 +299,7 @@ impl App {
             egui_state,
             scene_renderer,
             scene_target: None,
+            needs_configure: false,
         })
     }
 
@@ -333,6 +336,14 @@ impl App {
             return Ok(());
         }
         let mut stages = StageTimer::new(self.timing_log);
+        if gpu.needs_configure
+            || [gpu.config.width, gpu.config.height] != [inner.width, inner.height]
+        {
+            gpu.config.width = inner.width;
+            gpu.config.height = inner.height;
+            gpu.surface.configure(&gpu.device, &gpu.config);
+            gpu.needs_configure = false;
+        }
         let raw_input = gpu.egui_state.take_egui_input(&gpu.window);
         self.egui_ctx.set_visuals(if self.model.view.dark {
             egui::Visuals::dark()
@@ -418,7 +429,9 @@ impl App {
 
         // The scene: (re)create the target, upload a new run, fit, draw.
         let want = ui_out.scene_size_px.unwrap_or([1, 1]);
-        let want = [want[0].clamp(1, 8192), want[1].clamp(1, 8192)];
+        // At least 16 px: the renderer's split layout needs ≥ 2 px of width
+        // (a 1-px target puts the phase view outside it).
+        let want = [want[0].clamp(16, 8192), want[1].clamp(16, 8192)];
         let recreate = gpu
             .scene_target
             .as_ref()
@@ -512,7 +525,9 @@ impl App {
         let surface_texture = match gpu.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
             wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                gpu.surface.configure(&gpu.device, &gpu.config);
+                // Draw this frame; reconfigure before the next one (never
+                // while holding the texture).
+                gpu.needs_configure = true;
                 Some(t)
             }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
@@ -852,16 +867,23 @@ impl ApplicationHandler for App {
         }
         match event {
             WindowEvent::CloseRequested => {
-                self.abandon_recording();
-                self.save_settings();
-                event_loop.exit();
-            }
-            WindowEvent::Resized(size) => {
-                if size.width > 0 && size.height > 0 {
-                    gpu.config.width = size.width;
-                    gpu.config.height = size.height;
-                    gpu.surface.configure(&gpu.device, &gpu.config);
+                match self.options.screenshot.clone() {
+                    // Capture one last frame, then quit (see `redraw`).
+                    Some(path) if !self.exit_after_shot => {
+                        self.exit_after_shot = true;
+                        self.pending_window_shot = Some(path);
+                        gpu.window.request_redraw();
+                    }
+                    _ => {
+                        self.abandon_recording();
+                        self.save_settings();
+                        event_loop.exit();
+                    }
                 }
+            }
+            WindowEvent::Resized(_) => {
+                // `redraw` reconfigures the surface to the new size (a zero
+                // size, when minimised, skips drawing).
                 gpu.window.request_redraw();
             }
             WindowEvent::ScaleFactorChanged { .. } => gpu.window.request_redraw(),
