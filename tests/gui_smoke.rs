@@ -150,6 +150,31 @@ fn window_plays_and_its_screenshot_is_a_real_picture() {
 }
 
 #[test]
+fn survives_resizing_to_almost_nothing_and_back() {
+    let x = Xvfb::start();
+    let dir = temp_dir("gui-resize");
+    let shot = dir.join("window.png");
+    let mut cmd = Command::new(bin());
+    cmd.args(["gui", "--play", "--exit-after", "3", "--size", "800x600"])
+        .arg("--screenshot")
+        .arg(&shot)
+        .env("INTERTRACK_RESIZE_DRILL", "1")
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_CONFIG_HOME", dir.join("config"));
+    let (status, stderr) = run_with_timeout(cmd, Duration::from_secs(180));
+    assert!(status.success(), "gui failed ({status}):\n{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let image = read_png(&shot).expect("a PNG screenshot");
+    assert_eq!(
+        (image.width, image.height),
+        (800, 600),
+        "back to the asked size"
+    );
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn without_a_display_it_says_so_in_one_line_and_exits_2() {
     let dir = temp_dir("gui-nodisplay");
     let out = Command::new(bin())

@@ -157,6 +157,8 @@ struct App {
     frames: u64,
     fps_window: (Instant, u64),
     repaint_after: Option<std::time::Duration>,
+    resize_drill: bool,
+    drill_step: usize,
 }
 
 impl App {
@@ -204,6 +206,8 @@ impl App {
             frames: 0,
             fps_window: (now, 0),
             repaint_after: None,
+            resize_drill: std::env::var_os("INTERTRACK_RESIZE_DRILL").is_some(),
+            drill_step: 0,
         }
     }
 
@@ -330,6 +334,19 @@ impl App {
         let Some(gpu) = self.gpu.as_mut() else {
             return Ok(());
         };
+        if self.resize_drill {
+            // Test drill (INTERTRACK_RESIZE_DRILL): shrink to almost nothing
+            // and back while playing, then end at the size asked for.
+            let t = now.duration_since(self.started).as_secs_f64();
+            let step = (t / 0.4) as usize;
+            if step != self.drill_step {
+                self.drill_step = step;
+                let size = self.options.size.unwrap_or(self.settings.window_size);
+                let sizes = [[900, 640], [24, 16], [640, 900], [1, 1]];
+                let s = sizes.get(step.wrapping_sub(1)).copied().unwrap_or(size);
+                let _ = gpu.window.request_inner_size(LogicalSize::new(s[0], s[1]));
+            }
+        }
         let inner = gpu.window.inner_size();
         if inner.width == 0 || inner.height == 0 {
             // Minimised: nothing to draw into.
@@ -909,6 +926,7 @@ impl ApplicationHandler for App {
             return;
         };
         let busy = self.model.clock.playing
+            || self.resize_drill
             || self.recording.is_some()
             || self.autodrag
             || self.options.exit_after.is_some()
