@@ -352,3 +352,36 @@ fn save_then_open_round_trips_the_tuned_scenario() {
     assert!(other.load_shipped("no-such").is_err());
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Counts pixels of `image` inside `rect` (points; 1 px per point) close to `rgb`.
+fn pixels_like(h: &mut Harness<'_, Model>, rect: egui::Rect, rgb: [u8; 3]) -> usize {
+    let image = h.render().expect("kittest renders with wgpu (lavapipe)");
+    let mut n = 0;
+    for y in rect.top() as u32..rect.bottom() as u32 {
+        for x in rect.left() as u32..rect.right() as u32 {
+            if x >= image.width() || y >= image.height() {
+                continue;
+            }
+            let p = image.get_pixel(x, y).0;
+            let close = (0..3).all(|i| (i32::from(p[i]) - i32::from(rgb[i])).abs() < 12);
+            n += usize::from(close);
+        }
+    }
+    n
+}
+
+#[test]
+fn the_rendered_theorem_badge_turns_from_green_to_red() {
+    let green = [46, 125, 50];
+    let red = [198, 40, 40];
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(2);
+    let badge = h.get_by_label("as the proof needs: held").rect().expand(4.0);
+    assert!(pixels_like(&mut h, badge, green) > 100, "a green badge");
+    assert_eq!(pixels_like(&mut h, badge, red), 0);
+    let rect = h.get_by_role_and_label(Role::Slider, "T").rect();
+    drag(&mut h, rect.center(), rect.right_center() - Vec2::new(2.0, 0.0));
+    h.run_steps(2);
+    let badge = h.get_by_label("as the proof needs: broken").rect().expand(4.0);
+    assert!(pixels_like(&mut h, badge, red) > 100, "a red badge");
+}
