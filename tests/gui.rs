@@ -376,12 +376,22 @@ fn the_rendered_theorem_badge_turns_from_green_to_red() {
     let red = [198, 40, 40];
     let mut h = harness(Model::new(Scenario::paper()));
     h.run_steps(2);
-    let badge = h.get_by_label("as the proof needs: held").rect().expand(4.0);
+    let badge = h
+        .get_by_label("as the proof needs: held")
+        .rect()
+        .expand(4.0);
     assert!(pixels_like(&mut h, badge, green) > 100, "a green badge");
     assert_eq!(pixels_like(&mut h, badge, red), 0);
     let rect = h.get_by_role_and_label(Role::Slider, "T").rect();
-    drag(&mut h, rect.center(), rect.right_center() - Vec2::new(2.0, 0.0));
+    drag(
+        &mut h,
+        rect.center(),
+        rect.right_center() - Vec2::new(2.0, 0.0),
+    );
     h.run_steps(2);
-    let badge = h.get_by_label("as the proof needs: broken").rect().expand(4.0);
+    let badge = h
+        .get_by_label("as the proof needs: broken")
+        .rect()
+        .expand(4.0);
     assert!(pixels_like(&mut h, badge, red) > 100, "a red badge");
 }

@@ -82,20 +82,26 @@ pub fn show(ui: &mut Ui, model: &mut Model, scene: SceneImage) -> UiOutput {
         });
         return out;
     }
+    // Panel sizes follow the window so that the scene keeps the most room.
+    let screen = ui.available_rect_before_wrap();
+    let bottom = (0.36 * screen.height()).clamp(150.0, 320.0);
+    let side_max = (0.27 * screen.width()).max(160.0);
     egui::Panel::top("menu").show(ui, |ui| top_bar(ui, model, &mut out));
     egui::Panel::bottom("timeline")
         .resizable(false)
-        .exact_size(300.0)
+        .exact_size(bottom)
         .show(ui, |ui| bottom_panel(ui, model));
     egui::Panel::left("parameters")
         .resizable(true)
-        .default_size(300.0)
+        .default_size(300.0_f32.min(side_max))
+        .max_size(side_max)
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| parameters_panel(ui, model));
         });
     egui::Panel::right("theorem")
         .resizable(true)
-        .default_size(330.0)
+        .default_size(330.0_f32.min(side_max))
+        .max_size(side_max)
         .show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 theorem_panel(ui, model);
@@ -945,8 +951,11 @@ fn plots(ui: &mut Ui, model: &mut Model) {
                     "V = |e|²/2",
                     series(&|s| s.lyapunov.max(floor).log10()),
                 ));
+                // A growing envelope (σ ≤ 0) is cut at 10·V(0) so that it does
+                // not flatten V itself.
                 let env: PlotPoints<'static> = envelope
                     .iter()
+                    .take_while(|&&[_, v]| v <= 10.0 * v0)
                     .map(|&[t, v]| [t, v.max(floor).log10()])
                     .collect();
                 pui.line(
