@@ -1033,7 +1033,12 @@ const HEADING_HANDLE_PT: f32 = 42.0;
 const HANDLE_HIT_PT: f32 = 10.0;
 
 fn scene_view(ui: &mut Ui, model: &mut Model, scene: SceneImage, out: &mut UiOutput) {
-    let rect = ui.available_rect_before_wrap();
+    // In a window too small for the panels' contents, the central area can
+    // be overlapped: never draw outside what is left of it.
+    let rect = ui.available_rect_before_wrap().intersect(ui.clip_rect());
+    if !(rect.width() >= 16.0 && rect.height() >= 16.0) {
+        return;
+    }
     let ppp = ui.ctx().pixels_per_point();
     let want = [
         ((rect.width() * ppp).round() as u32).max(1),
