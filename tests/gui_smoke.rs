@@ -31,8 +31,12 @@ impl Xvfb {
             "Xvfb is not installed: the GUI smoke test needs it \
              (apt-get update && apt-get install -y xvfb mesa-vulkan-drivers)"
         );
-        let base = 90 + (std::process::id() % 500);
-        for n in base..base + 20 {
+        // Tests of this file run in parallel in one process: give each its
+        // own range of display numbers.
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let slot = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let base = 90 + (std::process::id() % 50) * 64 + slot * 16;
+        for n in base..base + 16 {
             if Path::new(&format!("/tmp/.X11-unix/X{n}")).exists()
                 || Path::new(&format!("/tmp/.X{n}-lock")).exists()
             {
@@ -58,7 +62,7 @@ impl Xvfb {
             let _ = child.kill();
             let _ = child.wait();
         }
-        panic!("could not start Xvfb on any display {base}..{}", base + 20);
+        panic!("could not start Xvfb on any display {base}..{}", base + 16);
     }
 }
 
