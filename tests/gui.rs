@@ -1,0 +1,397 @@
+//! The tuning app's logic and panels without a window: the model as plain
+//! Rust, and the real egui panels driven by egui_kittest (pointer drags on
+//! the real sliders).
+
+use egui::accesskit::Role;
+use egui::{Pos2, Vec2};
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use intertrack::scenario::Scenario;
+use intertrack::sim::{Reference, Schedule};
+use intertrack::ui::model::{sanitize, theorem_text, Clock, Model};
+use intertrack::ui::panels::{self, SceneImage};
+
+fn intermittent() -> Model {
+    let mut model = Model::new(Scenario::paper());
+    model
+        .load_shipped("intermittent")
+        .expect("shipped scenario");
+    model
+}
+
+fn harness(model: Model) -> Harness<'static, Model> {
+    Harness::builder()
+        .with_size(Vec2::new(1280.0, 800.0))
+        .build_ui_state(
+            |ui, model: &mut Model| {
+                let scene = SceneImage {
+                    texture: None,
+                    size_px: [1, 1],
+                };
+                let _ = panels::show(ui, model, scene);
+            },
+            model,
+        )
+}
+
+/// Presses at `from`, moves to `to` in a few steps, releases.
+fn drag(h: &mut Harness<'_, Model>, from: Pos2, to: Pos2) {
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(from + (to - from) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.step();
+    h.step();
+}
+
+fn n_path(model: &Model) -> Vec<[f64; 2]> {
+    let run = model.run.as_ref().expect("a run");
+    run.samples.iter().map(|s| s.n.to_array()).collect()
+}
+
+fn width(model: &Model) -> f64 {
+    match model.problem().schedule {
+        Schedule::Periodic { width, .. } => width,
+        _ => panic!("periodic schedule expected"),
+    }
+}
+
+#[test]
+fn dragging_the_delta_slider_resimulates_the_trajectory() {
+    let model = intermittent();
+    let before = n_path(&model);
+    let width_before = width(&model);
+    let revision = model.revision;
+    let mut h = harness(model);
+    h.run_steps(2);
+    let rect = h.get_by_role_and_label(Role::Slider, "Δ").rect();
+    drag(
+        &mut h,
+        rect.center(),
+        rect.left_center() + Vec2::new(4.0, 0.0),
+    );
+    let model = h.state();
+    let width_after = width(model);
+    assert!(
+        width_after < 0.5 * width_before,
+        "Δ should have dropped: {width_before} → {width_after}"
+    );
+    assert!(model.revision > revision, "the drag re-simulated");
+    let after = n_path(model);
+    assert_eq!(before.len(), after.len());
+    let moved = before
+        .iter()
+        .zip(&after)
+        .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+        .fold(0.0, f64::max);
+    assert!(moved > 1e-3, "trajectory unchanged (max |ΔN| = {moved})");
+}
+
+#[test]
+fn pushing_the_period_up_breaks_the_theorem_in_the_panel() {
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(2);
+    assert!(h.query_by_label("as the proof needs: held").is_some());
+    assert!(h.query_by_label("as printed: held").is_some());
+    let rect = h.get_by_role_and_label(Role::Slider, "T").rect();
+    drag(
+        &mut h,
+        rect.center(),
+        rect.right_center() - Vec2::new(2.0, 0.0),
+    );
+    let period = h.state().problem().schedule.period();
+    assert!(period > 0.5, "T should have gone up, is {period}");
+    assert!(
+        h.query_by_label("as the proof needs: broken").is_some(),
+        "the panel shows the broken condition"
+    );
+    assert!(h.query_by_label("as printed: broken").is_some());
+    assert!(h
+        .query_by_label_contains("σ ≤ 0: the proof guarantees no decay")
+        .is_some());
+}
+
+#[test]
+fn theorem_text_flips_with_the_period_and_counts_periods() {
+    let mut model = Model::new(Scenario::paper());
+    let held = theorem_text(model.problem(), model.run.as_ref());
+    assert!(held.printed_holds && held.proof_holds);
+    model.edit(|p| {
+        if let Schedule::Periodic { period, .. } = &mut p.schedule {
+            *period = 0.2;
+        }
+    });
+    // Δ = 0.07 still < T: T alone moved.
+    assert!((width(&model) - 0.07).abs() < 1e-15);
+    let broken = theorem_text(model.problem(), model.run.as_ref());
+    assert!(!broken.printed_holds && !broken.proof_holds);
+    assert!(broken.lines.iter().any(|(_, l)| l.contains("BROKEN")));
+
+    let mut model = Model::new(Scenario::paper());
+    model.load_shipped("printed-only").expect("shipped");
+    let t = theorem_text(model.problem(), model.run.as_ref());
+    assert!(t.printed_holds && !t.proof_holds);
+    assert!(t
+        .lines
+        .iter()
+        .any(|(_, l)| l.contains("break the printed bound") && !l.starts_with("0 of")));
+}
+
+#[test]
+fn retuning_keeps_the_playback_time() {
+    let mut model = intermittent();
+    model.clock.seek(3.21);
+    model.edit(|p| p.controller.k1 = 0.4);
+    assert!((model.clock.t - 3.21).abs() < 1e-12);
+    assert_eq!(model.sample_index(), 321);
+}
+
+#[test]
+fn shrinking_the_period_below_delta_clamps_delta() {
+    let mut model = Model::new(Scenario::paper());
+    model.edit(|p| {
+        if let Schedule::Periodic { period, .. } = &mut p.schedule {
+            *period = 0.05;
+        }
+    });
+    let w = width(&model);
+    assert!(w > 0.0 && w < 0.05, "Δ = {w} must lie in (0, T)");
+    assert!(model.run.is_some());
+}
+
+#[test]
+fn sanitized_garbage_is_a_valid_scenario() {
+    let garbage = [f64::NAN, 0.0, -0.0, -5.0, 1e-9, f64::INFINITY];
+    for (i, &g) in garbage.iter().enumerate() {
+        let mut scenario = Scenario::paper();
+        let p = &mut scenario.problem;
+        p.controller.k1 = g;
+        p.controller.k2 = g;
+        p.controller.rho = g;
+        p.robot.d = g;
+        p.robot.initial.theta = g;
+        p.schedule = if i % 2 == 0 {
+            Schedule::Periodic {
+                period: g,
+                width: -g,
+            }
+        } else {
+            Schedule::Random {
+                period: 0.1,
+                min: g,
+                max: 0.5 * g,
+                seed: 3,
+            }
+        };
+        p.reference = Reference::Circle {
+            center: glam::DVec2::new(g, 0.0),
+            radius: g,
+            rate: g,
+            phase: 0.0,
+        };
+        sanitize(&mut scenario.problem);
+        let text = scenario.to_toml();
+        let back = Scenario::from_toml_str(&text, "<sanitized>", &[]);
+        assert!(back.is_ok(), "garbage {g}: {:?}\n{text}", back.err());
+        assert!(scenario.problem.robot.d != 0.0);
+    }
+}
+
+#[test]
+fn clock_is_deterministic_on_the_sample_grid() {
+    let mut a = Clock::new(20.0);
+    a.toggle();
+    for _ in 0..100 {
+        a.advance(0.016);
+    }
+    let mut b = Clock::new(20.0);
+    b.seek(a.t);
+    assert_eq!(a.sample_index(0.01, 2001), b.sample_index(0.01, 2001));
+}
+
+#[test]
+fn keyboard_space_plays_and_r_resets() {
+    let mut h = harness(intermittent());
+    h.run_steps(1);
+    h.key_press(egui::Key::Space);
+    h.step();
+    assert!(h.state().clock.playing);
+    h.state_mut().clock.seek(5.0);
+    h.key_press(egui::Key::R);
+    h.step();
+    assert_eq!(h.state().clock.t, 0.0);
+}
+
+/// Screen position (points) of world point `world` in the world view of a
+/// scene image at `image` (the kittest harness has 1 pixel per point).
+fn world_on_screen(model: &Model, image: egui::Rect, world: glam::DVec2) -> Pos2 {
+    use intertrack::render::{view_rects, ViewKind};
+    let size_px = [image.width().round() as u32, image.height().round() as u32];
+    let view = view_rects(model.view.layout, size_px)
+        .into_iter()
+        .find(|r| r.kind == ViewKind::World)
+        .expect("a world view");
+    let px = model.cameras.world.px_from_world(world, view.size());
+    Pos2::new(
+        image.left() + view.x as f32 + px.x as f32,
+        image.top() + view.y as f32 + px.y as f32,
+    )
+}
+
+#[test]
+fn dragging_the_robot_sets_the_start_and_dragging_elsewhere_pans() {
+    let model = intermittent();
+    let start = model.problem().robot.initial;
+    let mut h = harness(model);
+    h.run_steps(2);
+    let image = h.get_by_label("scene view").rect();
+    let m0 = world_on_screen(h.state(), image, start.m);
+    assert!(
+        image.contains(m0),
+        "the start handle {m0:?} is on screen {image:?}"
+    );
+    let mpp = h.state().cameras.world.metres_per_px;
+    drag(&mut h, m0, m0 + Vec2::new(50.0, -30.0));
+    let moved = h.state().problem().robot.initial.m;
+    let image_after = h.get_by_label("scene view").rect();
+    assert_eq!(image, image_after, "the scene view kept its place");
+    assert!(
+        (moved.x - (start.m.x + 50.0 * mpp)).abs() < 3.0 * mpp
+            && (moved.y - (start.m.y + 30.0 * mpp)).abs() < 3.0 * mpp,
+        "M(0) {start:?} → {moved:?}"
+    );
+    assert_eq!(h.state().problem().robot.initial.theta, start.theta);
+
+    // The heading handle: 42 points ahead along θ0; drag it straight up.
+    let m0 = world_on_screen(h.state(), image, moved);
+    let dir = Vec2::new(start.theta.cos() as f32, -(start.theta.sin() as f32));
+    let tip = m0 + dir * 42.0;
+    drag(&mut h, tip, m0 + Vec2::new(0.0, -42.0));
+    let theta = h.state().problem().robot.initial.theta;
+    assert!(
+        (theta - std::f64::consts::FRAC_PI_2).abs() < 0.05,
+        "θ0 = {theta}"
+    );
+
+    // Elsewhere: pan, parameters untouched.
+    let before = h.state().cameras.world.center;
+    let p = h.state().problem().clone();
+    let empty = image.left_top() + Vec2::new(40.0, image.height() - 40.0);
+    drag(&mut h, empty, empty + Vec2::new(20.0, 0.0));
+    let after = h.state().cameras.world.center;
+    assert!(after.x < before.x, "panned right → camera moves left");
+    assert_eq!(h.state().problem(), &p);
+}
+
+#[test]
+fn the_baseline_ignores_the_schedule_but_follows_the_start() {
+    let mut model = intermittent();
+    let base = model.baseline.clone().expect("ghost on by default");
+    model.edit(|p| {
+        if let Schedule::Periodic { width, .. } = &mut p.schedule {
+            *width = 0.03;
+        }
+    });
+    assert_eq!(
+        model.baseline.as_ref(),
+        Some(&base),
+        "Δ does not change the baseline"
+    );
+    model.edit(|p| p.robot.initial.m.x += 0.1);
+    assert_ne!(model.baseline.as_ref(), Some(&base), "the start does");
+    let fresh = intertrack::ui::model::baseline_run(&model.scenario).expect("baseline");
+    assert_eq!(model.baseline.as_ref(), Some(&fresh));
+    model.set_ghost(false);
+    assert!(model.baseline.is_none());
+}
+
+#[test]
+fn help_overlay_and_presentation_mode_toggle_from_the_keyboard() {
+    let mut h = harness(intermittent());
+    h.run_steps(1);
+    h.key_press(egui::Key::Questionmark);
+    h.run_steps(2);
+    assert!(h.state().view.help);
+    assert!(
+        h.query_by_label("step one period T").is_some(),
+        "help lists the keys"
+    );
+    h.key_press(egui::Key::Escape);
+    h.step();
+    assert!(!h.state().view.help);
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert!(h.state().view.presentation);
+    assert!(
+        h.query_by_label("Theorem 1, condition (3.3)").is_none(),
+        "panels hidden"
+    );
+    h.key_press(egui::Key::P);
+    h.run_steps(2);
+    assert!(h.query_by_label("Theorem 1, condition (3.3)").is_some());
+}
+
+#[test]
+fn save_then_open_round_trips_the_tuned_scenario() {
+    let dir = std::env::temp_dir().join(format!("intertrack-gui-save-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let path = dir.join("tuned.toml");
+    let mut model = intermittent();
+    model.edit(|p| p.controller.k1 = 0.37);
+    model.save(&path).expect("save");
+    let mut other = Model::new(Scenario::paper());
+    other.open(&path).expect("open");
+    assert_eq!(other.problem(), model.problem());
+    assert_eq!(other.path.as_deref(), Some(path.as_path()));
+    assert!(other.open(&dir.join("missing.toml")).is_err());
+    assert!(other.load_shipped("no-such").is_err());
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+/// Counts pixels of `image` inside `rect` (points; 1 px per point) close to `rgb`.
+fn pixels_like(h: &mut Harness<'_, Model>, rect: egui::Rect, rgb: [u8; 3]) -> usize {
+    let image = h.render().expect("kittest renders with wgpu (lavapipe)");
+    let mut n = 0;
+    for y in rect.top() as u32..rect.bottom() as u32 {
+        for x in rect.left() as u32..rect.right() as u32 {
+            if x >= image.width() || y >= image.height() {
+                continue;
+            }
+            let p = image.get_pixel(x, y).0;
+            let close = (0..3).all(|i| (i32::from(p[i]) - i32::from(rgb[i])).abs() < 12);
+            n += usize::from(close);
+        }
+    }
+    n
+}
+
+#[test]
+fn the_rendered_theorem_badge_turns_from_green_to_red() {
+    let green = [46, 125, 50];
+    let red = [198, 40, 40];
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(2);
+    let badge = h
+        .get_by_label("as the proof needs: held")
+        .rect()
+        .expand(4.0);
+    assert!(pixels_like(&mut h, badge, green) > 100, "a green badge");
+    assert_eq!(pixels_like(&mut h, badge, red), 0);
+    let rect = h.get_by_role_and_label(Role::Slider, "T").rect();
+    drag(
+        &mut h,
+        rect.center(),
+        rect.right_center() - Vec2::new(2.0, 0.0),
+    );
+    h.run_steps(2);
+    let badge = h
+        .get_by_label("as the proof needs: broken")
+        .rect()
+        .expand(4.0);
+    assert!(pixels_like(&mut h, badge, red) > 100, "a red badge");
+}
