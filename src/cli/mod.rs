@@ -212,7 +212,11 @@ pub fn main() -> ExitCode {
         Some(Command::Check(args)) => run_check(&args),
         Some(Command::Render(args)) => run_render(&args),
         Some(Command::Gui(args)) => run_gui(&args),
-        None => run_gui(&GuiArgs::default()),
+        // `intertrack` alone: the app on the paper's example, already playing.
+        None => run_gui(&GuiArgs {
+            play: true,
+            ..GuiArgs::default()
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
