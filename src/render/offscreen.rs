@@ -191,60 +191,103 @@ impl OffscreenTarget {
         device: &wgpu::Device,
         queue: &wgpu::Queue,
     ) -> Result<RgbaImage, RenderError> {
-        let pitch = padded_bytes_per_row(self.width);
-        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("intertrack readback"),
-        });
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &self.texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &self.readback,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(pitch),
-                    rows_per_image: Some(self.height),
-                },
-            },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
-        );
-        queue.submit(Some(encoder.finish()));
-        let slice = self.readback.slice(..);
-        let (tx, rx) = mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            // The receiver outlives this callback (we block on it below).
-            let _ = tx.send(r);
-        });
-        device.poll(wgpu::PollType::wait_indefinitely())?;
-        rx.recv()
-            .map_err(|_| RenderError::Readback("map callback dropped".into()))?
-            .map_err(|e| RenderError::Readback(e.to_string()))?;
-        let row = (self.width * 4) as usize;
-        let mut pixels = Vec::with_capacity(row * self.height as usize);
-        {
-            let mapped = slice
-                .get_mapped_range()
-                .map_err(|e| RenderError::Readback(e.to_string()))?;
-            for y in 0..self.height as usize {
-                let at = y * pitch as usize;
-                pixels.extend_from_slice(&mapped[at..at + row]);
-            }
-        }
-        self.readback.unmap();
-        Ok(RgbaImage {
-            width: self.width,
-            height: self.height,
-            pixels,
-        })
+        read_texture_rgba8(device, queue, &self.texture, Some(&self.readback))
     }
+}
+
+/// Copies a 2-D RGBA8 or BGRA8 `texture` (with `COPY_SRC` usage) into
+/// `readback` — a `COPY_DST | MAP_READ` buffer of `padded_bytes_per_row(w) × h`
+/// bytes, or a fresh one when `None` — and returns tightly packed RGBA8
+/// (BGRA is swizzled). Rows are padded to 256 bytes for the copy and
+/// unpadded here.
+pub fn read_texture_rgba8(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    readback: Option<&wgpu::Buffer>,
+) -> Result<RgbaImage, RenderError> {
+    use wgpu::TextureFormat as F;
+    let (width, height) = (texture.width(), texture.height());
+    let bgra = match texture.format() {
+        F::Bgra8Unorm | F::Bgra8UnormSrgb => true,
+        F::Rgba8Unorm | F::Rgba8UnormSrgb => false,
+        other => {
+            return Err(RenderError::Readback(format!(
+                "cannot read back format {other:?}"
+            )))
+        }
+    };
+    let pitch = padded_bytes_per_row(width);
+    let fresh;
+    let buffer = match readback {
+        Some(b) => b,
+        None => {
+            fresh = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("intertrack readback"),
+                size: u64::from(pitch) * u64::from(height),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            &fresh
+        }
+    };
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("intertrack readback"),
+    });
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(pitch),
+                rows_per_image: Some(height),
+            },
+        },
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+    );
+    queue.submit(Some(encoder.finish()));
+    let slice = buffer.slice(..);
+    let (tx, rx) = mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        // The receiver outlives this callback (we block on it below).
+        let _ = tx.send(r);
+    });
+    device.poll(wgpu::PollType::wait_indefinitely())?;
+    rx.recv()
+        .map_err(|_| RenderError::Readback("map callback dropped".into()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let row = (width * 4) as usize;
+    let mut pixels = Vec::with_capacity(row * height as usize);
+    {
+        let mapped = slice
+            .get_mapped_range()
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        for y in 0..height as usize {
+            let at = y * pitch as usize;
+            pixels.extend_from_slice(&mapped[at..at + row]);
+        }
+    }
+    buffer.unmap();
+    if bgra {
+        for px in pixels.chunks_exact_mut(4) {
+            px.swap(0, 2);
+        }
+    }
+    Ok(RgbaImage {
+        width,
+        height,
+        pixels,
+    })
 }
 
 /// Everything needed to render frames of one scene without a window.
