@@ -8,7 +8,7 @@ use super::lod::{LinePoint, LodTrail};
 /// Alignment of one [`DrawUniform`] slot in the dynamic-offset uniform buffer.
 pub const UNIFORM_SLOT: u64 = 256;
 
-/// Per-draw uniform block, shared by `line.wgsl` and `fill.wgsl`.
+/// Per-draw uniform block, declared once for both shaders in `shaders/draw.wgsl`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct DrawUniform {

@@ -12,6 +12,7 @@ use super::overlay::Overlay;
 use super::scene::{Mode, SceneInput, SwitchSet, TrailSample};
 use super::theme::{Rgba, Theme};
 
+const DRAW_WGSL: &str = include_str!("../../shaders/draw.wgsl");
 const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
 const FILL_WGSL: &str = include_str!("../../shaders/fill.wgsl");
 
@@ -210,11 +211,11 @@ impl Renderer {
         });
         let line_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("line.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(LINE_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(format!("{DRAW_WGSL}\n{LINE_WGSL}").into()),
         });
         let fill_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("fill.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(FILL_WGSL.into()),
+            source: wgpu::ShaderSource::Wgsl(format!("{DRAW_WGSL}\n{FILL_WGSL}").into()),
         });
         let point_stride = std::mem::size_of::<LinePoint>() as u64;
         let this_point = [
