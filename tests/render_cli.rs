@@ -103,6 +103,7 @@ fn bad_render_requests_exit_2_and_write_nothing() {
         (vec!["--size", "big"], "WxH"),
         (vec!["--view", "side"], "side"),
         (vec!["--set", "rho=0"], "controller.rho"),
+        (vec!["--msaa", "2"], "must be auto, 1 or 4"),
     ] {
         let mut full = vec!["render"];
         full.extend(args.iter());

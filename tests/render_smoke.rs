@@ -205,3 +205,53 @@ fn odd_width_readback_is_not_sheared() {
     assert!((top - 210.5).abs() < 0.6, "top {top}");
     assert!((top - bottom).abs() < 0.05, "top {top} bottom {bottom}");
 }
+
+/// The two ways of feeding line segments to the GPU (storage-buffer pulling,
+/// the fast path, and one instance per segment, the fallback) draw the same
+/// pixels, with and without MSAA; and on Vulkan the fast path is the one used.
+#[test]
+fn pulled_and_instanced_lines_draw_the_same_pixels() {
+    use intertrack::render::{LinePath, Renderer};
+    let scene = demo_scene(&DemoParams::default());
+    let (w, h) = (481, 271);
+    let frame = FrameState::fit(
+        &scene,
+        [w, h],
+        ViewLayout::Both,
+        scene.samples.len() * 2 / 3,
+    );
+    for samples in [1, 4] {
+        let Some(mut off) = offscreen(&scene, w, h) else {
+            return;
+        };
+        if off.gpu.adapter.get_info().backend == wgpu::Backend::Vulkan {
+            assert_eq!(off.renderer.line_path(), LinePath::Pulled);
+        }
+        let mut images = Vec::new();
+        for path in [LinePath::Pulled, LinePath::Instanced] {
+            let (device, queue) = (&off.gpu.device, &off.gpu.queue);
+            let format = off.renderer.target_format();
+            let samples = off.gpu.sample_count(format, samples);
+            off.renderer = Renderer::with_line_path(device, queue, format, samples, path);
+            off.renderer.set_scene(device, queue, &scene);
+            images.push((
+                off.renderer.line_path(),
+                off.render(&frame).expect("render"),
+            ));
+        }
+        let [(a_path, a), (b_path, b)] = &images[..] else {
+            unreachable!("two paths rendered");
+        };
+        assert_eq!(*b_path, LinePath::Instanced);
+        let differing = a
+            .pixels
+            .chunks_exact(4)
+            .zip(b.pixels.chunks_exact(4))
+            .filter(|(p, q)| p != q)
+            .count();
+        assert_eq!(
+            differing, 0,
+            "{a_path:?} and {b_path:?} lines differ in {differing} pixels (MSAA {samples})"
+        );
+    }
+}

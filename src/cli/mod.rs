@@ -117,9 +117,10 @@ struct RenderArgs {
     /// a.png (one frame), a directory (frame_00000.png, …), a.gif, a.apng or a.mp4.
     #[arg(long, value_name = "PATH", default_value = "frame.png")]
     out: PathBuf,
-    /// Multisampling: 4 smooths filled shapes and text, 1 renders about twice
-    /// as fast on a software rasterizer (lines are anti-aliased either way).
-    #[arg(long, value_name = "1|4", default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=4))]
+    /// Multisampling: auto (4 on a GPU, 1 on a software rasterizer such as
+    /// lavapipe, where 4 triples the frame time), 1 or 4. Lines and the
+    /// edges of filled shapes are anti-aliased without it.
+    #[arg(long, value_name = "auto|1|4", default_value = "auto", value_parser = parse_msaa)]
     msaa: u32,
     /// No progress bar.
     #[arg(long, short)]
@@ -338,13 +339,17 @@ fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-fn run_render(args: &RenderArgs) -> Result<(), Failure> {
-    if args.msaa != 1 && args.msaa != 4 {
-        return Err(Failure::Input(anyhow::anyhow!(
-            "--msaa {}: must be 1 or 4",
-            args.msaa
-        )));
+/// `--msaa auto|1|4`; auto is 0 (the adapter's default, see `RenderJob::msaa`).
+fn parse_msaa(value: &str) -> Result<u32, String> {
+    match value {
+        "auto" => Ok(0),
+        "1" => Ok(1),
+        "4" => Ok(4),
+        other => Err(format!("{other:?}: must be auto, 1 or 4")),
     }
+}
+
+fn run_render(args: &RenderArgs) -> Result<(), Failure> {
     use crate::headless::{self, FrameTimes, Overlay, RenderJob};
     use crate::render::ViewLayout;
     // Mesa's implicit Vulkan "device select" layer probes Wayland/X11 for a

@@ -99,9 +99,9 @@ pub struct RenderJob {
     pub out: PathBuf,
     /// No progress bar.
     pub quiet: bool,
-    /// MSAA samples: 4 (default) smooths filled shapes and text; 1 is about
-    /// twice as fast on software rasterizers (lines are anti-aliased
-    /// analytically either way).
+    /// MSAA samples: 1 or 4, or 0 for the adapter's default (4 on a GPU, 1
+    /// on a software rasterizer, where 4× triples the frame time; lines and
+    /// fill edges are anti-aliased analytically either way).
     pub msaa: u32,
 }
 

@@ -14,11 +14,14 @@ fn png_err(e: png::EncodingError) -> RenderError {
     RenderError::Png(e.to_string())
 }
 
-/// Encodes `image` as an 8-bit RGBA PNG into `out`.
+/// Encodes `image` as an 8-bit RGBA PNG into `out`, with `png`'s fast
+/// (fdeflate) compression: several times faster than the default and, for
+/// these flat-coloured scenes, files only slightly larger.
 pub fn encode_png<W: Write>(out: W, image: &RgbaImage) -> Result<(), RenderError> {
     let mut encoder = png::Encoder::new(out, image.width, image.height);
     encoder.set_color(png::ColorType::Rgba);
     encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
     encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
     let mut writer = encoder.write_header().map_err(png_err)?;
     writer.write_image_data(&image.pixels).map_err(png_err)?;

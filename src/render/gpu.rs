@@ -74,7 +74,7 @@ impl GrowBuffer {
         device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size,
-            usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+            usage: line_buffer_usage(device) | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         })
     }
@@ -103,6 +103,16 @@ impl GrowBuffer {
             queue.write_buffer(&self.buffer, start, &data[start as usize..]);
         }
         self.uploaded_bytes = len;
+    }
+}
+
+/// Usage of buffers of [`LinePoint`]s: vertex input, and storage (read by
+/// the pulled line path) where the device has storage buffers at all.
+pub fn line_buffer_usage(device: &wgpu::Device) -> wgpu::BufferUsages {
+    if device.limits().max_storage_buffers_per_shader_stage > 0 {
+        wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::STORAGE
+    } else {
+        wgpu::BufferUsages::VERTEX
     }
 }
 

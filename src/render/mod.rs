@@ -24,8 +24,10 @@
 //! [`export::export_animation`] do everything in one call.
 //!
 //! # How it draws
-//! - `shaders/line.wgsl`: one instance per segment; the same vertex buffer is bound
-//!   twice (offset by one point) so instance `j` joins points `j` and `j+1`. The quad
+//! - `shaders/line.wgsl`: six vertices per segment `j`, which joins points `j` and
+//!   `j+1` of a polyline. Where the adapter allows, one plain draw reads the points
+//!   from a storage buffer (`line_pulled.wgsl`); otherwise one instance per segment
+//!   gets them as vertex attributes (`line_instanced.wgsl`; see [`LinePath`]). The quad
 //!   is expanded in pixels, so widths are constant at any zoom; the fragment shader
 //!   computes capsule coverage (analytic anti-aliasing, round joins; a zero-length
 //!   segment is a disc marker). Optional dashes use the arc length stored per point.
@@ -64,7 +66,7 @@ mod renderer;
 pub use camera::Camera2d;
 pub use frame::{view_rects, FrameState, ViewKind, ViewRect};
 pub use offscreen::{Headless, OffscreenRenderer, OffscreenTarget, RgbaImage};
-pub use renderer::Renderer;
+pub use renderer::{LinePath, Renderer};
 pub use scene::{Mode, SceneInput, SwitchSet, TrailSample, ViewLayout};
 pub use theme::{Rgba, Theme};
 

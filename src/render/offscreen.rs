@@ -91,6 +91,19 @@ impl Headless {
         format!("{} ({:?}, {:?})", info.name, info.device_type, info.backend)
     }
 
+    /// MSAA samples when the user has not chosen: 4 on a GPU, 1 on a CPU
+    /// rasterizer (lavapipe, llvmpipe). There 4× costs about three times the
+    /// frame (50 ms against 16 ms at 1280×720), and nothing needs it: lines
+    /// have analytic coverage, fills are edged with anti-aliased outlines and
+    /// egui feathers its own shapes.
+    pub fn default_samples(&self) -> u32 {
+        if self.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+            1
+        } else {
+            4
+        }
+    }
+
     /// Largest of `wanted` and smaller powers of two that `format` supports for MSAA.
     pub fn sample_count(&self, format: wgpu::TextureFormat, wanted: u32) -> u32 {
         let flags = self.adapter.get_texture_format_features(format).flags;
@@ -306,7 +319,8 @@ impl OffscreenRenderer {
         Self::with_samples(scene, width, height, 4)
     }
 
-    /// Like [`OffscreenRenderer::new`] with at most `samples` MSAA samples (1: off).
+    /// Like [`OffscreenRenderer::new`] with at most `samples` MSAA samples
+    /// (1: off; 0: the adapter's default, [`Headless::default_samples`]).
     pub fn with_samples(
         scene: &SceneInput,
         width: u32,
@@ -314,6 +328,10 @@ impl OffscreenRenderer {
         samples: u32,
     ) -> Result<Self, RenderError> {
         let gpu = Headless::new()?;
+        let samples = match samples {
+            0 => gpu.default_samples(),
+            n => n,
+        };
         let samples = gpu.sample_count(OFFSCREEN_FORMAT, samples);
         let mut renderer = Renderer::new(&gpu.device, &gpu.queue, OFFSCREEN_FORMAT, samples);
         renderer.set_scene(&gpu.device, &gpu.queue, scene);

@@ -1,11 +1,12 @@
 //! The renderer: pipelines, scene buffers, per-frame draw list, egui overlay.
 
+use std::collections::HashMap;
 use std::num::NonZeroU64;
 
 use glam::{DVec2, Mat4, Vec3};
 
 use super::frame::{view_rects, FrameState, ViewKind, ViewRect};
-use super::gpu::{DrawUniform, GpuTrail, GrowBuffer, UNIFORM_SLOT};
+use super::gpu::{line_buffer_usage, DrawUniform, GpuTrail, GrowBuffer, UNIFORM_SLOT};
 use super::grid::{grid_steps, multiples};
 use super::lod::{LinePoint, LodTrail, PEN_UP};
 use super::overlay::Overlay;
@@ -14,6 +15,8 @@ use super::theme::{Rgba, Theme};
 
 const DRAW_WGSL: &str = include_str!("../../shaders/draw.wgsl");
 const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
+const LINE_PULLED_WGSL: &str = include_str!("../../shaders/line_pulled.wgsl");
+const LINE_INSTANCED_WGSL: &str = include_str!("../../shaders/line_instanced.wgsl");
 const FILL_WGSL: &str = include_str!("../../shaders/fill.wgsl");
 
 /// Most draws in one frame (size of the uniform ring).
@@ -29,6 +32,23 @@ const LOD_RETRACE_FROM: usize = 4;
 const LOD_TOLERANCE_PX: f64 = 0.25;
 /// Segments used for circles.
 const CIRCLE_SEGMENTS: usize = 96;
+
+/// How the line shader's vertices get the two points of their segment.
+///
+/// Both give the same pixels; they differ in speed. `Pulled` is one plain
+/// draw of 6·n vertices that read the points from a storage buffer. On a GPU
+/// the two cost about the same, but CPU rasterizers such as lavapipe run a
+/// draw's instances one at a time, so there `Instanced` costs several
+/// microseconds per segment (about 25 ms for the paper scene's 5000 segments
+/// even at 64×64 px) and `Pulled` a small fraction of that.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LinePath {
+    /// Points from a storage buffer, indexed by `vertex_index / 6`.
+    Pulled,
+    /// One instance per segment; points as per-instance vertex attributes
+    /// (for adapters without storage buffers in vertex shaders).
+    Instanced,
+}
 
 /// Which trail of the scene.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -145,6 +165,13 @@ pub struct Renderer {
     target_format: wgpu::TextureFormat,
     sample_count: u32,
     line_pipeline: wgpu::RenderPipeline,
+    line_path: LinePath,
+    /// Layout of group 1 (the points) for [`LinePath::Pulled`].
+    points_layout: Option<wgpu::BindGroupLayout>,
+    /// Group 1 for each buffer drawn from, and the frame it was last used in
+    /// (a grown buffer is a new buffer; stale entries are dropped each frame).
+    points_bind_groups: HashMap<wgpu::Buffer, (wgpu::BindGroup, u64)>,
+    frames_encoded: u64,
     fill_pipeline: wgpu::RenderPipeline,
     uniform_buffer: wgpu::Buffer,
     uniform_bind_group: wgpu::BindGroup,
@@ -165,12 +192,26 @@ pub struct Renderer {
 
 impl Renderer {
     /// Creates pipelines for `target_format` with `sample_count` MSAA samples
-    /// (1 disables MSAA; lines are anti-aliased analytically either way).
+    /// (1 disables MSAA; lines are anti-aliased analytically either way), with
+    /// the fastest [`LinePath`] the adapter supports.
     pub fn new(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        target_format: wgpu::TextureFormat,
+        sample_count: u32,
+    ) -> Self {
+        Self::with_line_path(device, queue, target_format, sample_count, LinePath::Pulled)
+    }
+
+    /// Like [`Renderer::new`], preferring `line_path`. `Pulled` falls back to
+    /// `Instanced` where the adapter has no storage buffers in vertex shaders
+    /// (some OpenGL ES drivers); [`Renderer::line_path`] tells which is used.
+    pub fn with_line_path(
         device: &wgpu::Device,
         _queue: &wgpu::Queue,
         target_format: wgpu::TextureFormat,
         sample_count: u32,
+        line_path: LinePath,
     ) -> Self {
         let sample_count = sample_count.max(1);
         let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -208,10 +249,6 @@ impl Renderer {
             label: Some("intertrack"),
             bind_group_layouts: &[Some(&bind_group_layout)],
             immediate_size: 0,
-        });
-        let line_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("line.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(format!("{DRAW_WGSL}\n{LINE_WGSL}").into()),
         });
         let fill_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("fill.wgsl"),
@@ -267,40 +304,93 @@ impl Renderer {
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let make =
-            |label, module: &wgpu::ShaderModule, buffers: &[Option<wgpu::VertexBufferLayout>]| {
-                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some(label),
-                    layout: Some(&layout),
-                    vertex: wgpu::VertexState {
-                        module,
-                        entry_point: Some("vs_main"),
-                        compilation_options: Default::default(),
-                        buffers,
-                    },
-                    primitive: wgpu::PrimitiveState::default(),
-                    depth_stencil: None,
-                    multisample: wgpu::MultisampleState {
-                        count: sample_count,
-                        ..Default::default()
-                    },
-                    fragment: Some(wgpu::FragmentState {
-                        module,
-                        entry_point: Some("fs_main"),
-                        compilation_options: Default::default(),
-                        targets: &targets,
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                })
-            };
-        let line_pipeline = make("intertrack lines", &line_module, &line_buffers);
-        let fill_pipeline = make("intertrack fills", &fill_module, &fill_buffers);
+        let make = |label,
+                    layout: &wgpu::PipelineLayout,
+                    module: &wgpu::ShaderModule,
+                    buffers: &[Option<wgpu::VertexBufferLayout>]| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(label),
+                layout: Some(layout),
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers,
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState {
+                    count: sample_count,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &targets,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let line_module = |entry: &str| {
+            device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("line.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(
+                    format!("{DRAW_WGSL}\n{LINE_WGSL}\n{entry}").into(),
+                ),
+            })
+        };
+        // The pulled path, where the device takes it: validation errors (no
+        // storage buffers in vertex shaders) are caught and mean "fall back".
+        let pulled = (line_path == LinePath::Pulled
+            && device.limits().max_storage_buffers_per_shader_stage > 0)
+            .then(|| {
+                let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+                let points_layout =
+                    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+                        label: Some("intertrack line points"),
+                        entries: &[wgpu::BindGroupLayoutEntry {
+                            binding: 0,
+                            visibility: wgpu::ShaderStages::VERTEX,
+                            ty: wgpu::BindingType::Buffer {
+                                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                                has_dynamic_offset: false,
+                                min_binding_size: None,
+                            },
+                            count: None,
+                        }],
+                    });
+                let pulled_layout =
+                    device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                        label: Some("intertrack pulled lines"),
+                        bind_group_layouts: &[Some(&bind_group_layout), Some(&points_layout)],
+                        immediate_size: 0,
+                    });
+                let module = line_module(LINE_PULLED_WGSL);
+                let pipeline = make("intertrack lines (pulled)", &pulled_layout, &module, &[]);
+                let failed = pollster::block_on(scope.pop()).is_some();
+                (!failed).then_some((pipeline, points_layout))
+            })
+            .flatten();
+        let (line_pipeline, line_path, points_layout) = match pulled {
+            Some((pipeline, points_layout)) => (pipeline, LinePath::Pulled, Some(points_layout)),
+            None => {
+                let module = line_module(LINE_INSTANCED_WGSL);
+                let pipeline = make("intertrack lines", &layout, &module, &line_buffers);
+                (pipeline, LinePath::Instanced, None)
+            }
+        };
+        let fill_pipeline = make("intertrack fills", &layout, &fill_module, &fill_buffers);
 
         Renderer {
             target_format,
             sample_count,
             line_pipeline,
+            line_path,
+            points_layout,
+            points_bind_groups: HashMap::new(),
+            frames_encoded: 0,
             fill_pipeline,
             uniform_buffer,
             uniform_bind_group,
@@ -326,6 +416,11 @@ impl Renderer {
     /// MSAA sample count.
     pub fn sample_count(&self) -> u32 {
         self.sample_count
+    }
+
+    /// How line segments are fed to the GPU.
+    pub fn line_path(&self) -> LinePath {
+        self.line_path
     }
 
     /// Replaces the scene: uploads trails, reference and predicted paths once.
@@ -546,6 +641,8 @@ impl Renderer {
                 multiview_mask: None,
             })
             .forget_lifetime();
+        self.frames_encoded += 1;
+        let frame = self.frames_encoded;
         if let Some(scene) = &self.scene {
             pass.set_bind_group(0, &self.uniform_bind_group, &[0]);
             for cmd in &self.draws {
@@ -572,6 +669,25 @@ impl Renderer {
                     pass.set_pipeline(&self.fill_pipeline);
                     pass.set_vertex_buffer(0, buffer.slice(..));
                     pass.draw(cmd.first..cmd.first + cmd.count, 0..1);
+                } else if let Some(points_layout) = &self.points_layout {
+                    let (group, used) = self
+                        .points_bind_groups
+                        .entry(buffer.clone())
+                        .or_insert_with(|| {
+                            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                                label: Some("intertrack line points"),
+                                layout: points_layout,
+                                entries: &[wgpu::BindGroupEntry {
+                                    binding: 0,
+                                    resource: buffer.as_entire_binding(),
+                                }],
+                            });
+                            (group, frame)
+                        });
+                    *used = frame;
+                    pass.set_pipeline(&self.line_pipeline);
+                    pass.set_bind_group(1, &*group, &[]);
+                    pass.draw(cmd.first * 6..(cmd.first + cmd.count) * 6, 0..1);
                 } else {
                     pass.set_pipeline(&self.line_pipeline);
                     pass.set_vertex_buffer(0, buffer.slice(..));
@@ -580,6 +696,9 @@ impl Renderer {
                 }
             }
         }
+        // Buffers not drawn from this frame (e.g. replaced when they grew).
+        self.points_bind_groups
+            .retain(|_, (_, used)| *used == frame);
         pass.set_viewport(
             0.0,
             0.0,
@@ -607,6 +726,11 @@ impl Renderer {
         let extra = self.encode(device, queue, &mut encoder, target);
         queue.submit(extra.into_iter().chain(std::iter::once(encoder.finish())));
         self.finish_frame();
+    }
+
+    /// Number of draw calls in the prepared frame (the scene pass, not egui).
+    pub fn draw_calls(&self) -> usize {
+        self.draws.iter().filter(|d| d.count > 0).count()
     }
 
     /// Frees egui textures released by the last frame. [`Renderer::render`] calls
@@ -675,8 +799,25 @@ impl StaticBuffers {
             [-1.0, 1.0],
             [-1.0, -1.0],
         ];
-        let chassis = rect_outline(CHASSIS);
-        let line_meshes: [Vec<[f32; 2]>; 3] = [square.clone(), circle.clone(), chassis];
+        let polyline = |pts: &[[f32; 2]]| -> Vec<LinePoint> {
+            pts.iter().map(|&p| LinePoint::new(p, 0)).collect()
+        };
+        // Outlines of the fills that have none of their own (wheels, arrow):
+        // a thin line in the fill's colour anti-aliases their edges when
+        // there is no MSAA.
+        let mut wheel_outlines = polyline(&rect_outline(WHEEL_LEFT));
+        if let Some(last) = wheel_outlines.last_mut() {
+            last.style = PEN_UP;
+        }
+        wheel_outlines.extend(polyline(&rect_outline(WHEEL_RIGHT)));
+        let arrow = [[0.78, 0.0], [0.48, 0.17], [0.48, -0.17]];
+        let line_meshes: [Vec<LinePoint>; 5] = [
+            polyline(&square),
+            polyline(&circle),
+            polyline(&rect_outline(CHASSIS)),
+            wheel_outlines,
+            polyline(&[arrow[0], arrow[1], arrow[2], arrow[0]]),
+        ];
         let mut wheels = rect_fill(WHEEL_LEFT);
         wheels.extend(rect_fill(WHEEL_RIGHT));
         let disc: Vec<[f32; 2]> = (0..CIRCLE_SEGMENTS)
@@ -687,20 +828,20 @@ impl StaticBuffers {
             disc,
             rect_fill(CHASSIS),
             wheels,
-            vec![[0.78, 0.0], [0.48, 0.17], [0.48, -0.17]],
+            arrow.to_vec(),
         ];
         let lines = line_meshes
             .iter()
-            .map(|pts| {
-                let mut points: Vec<LinePoint> =
-                    pts.iter().map(|&p| LinePoint::new(p, 0)).collect();
-                points.push(LinePoint::pen_up(pts[pts.len() - 1])); // spare for offset binding
+            .map(|points| {
+                let mut points = points.clone();
+                let last = points[points.len() - 1];
+                points.push(LinePoint::pen_up(last.pos)); // spare for offset binding
                 let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                     label: Some("intertrack static lines"),
                     contents: bytemuck::cast_slice(&points),
-                    usage: wgpu::BufferUsages::VERTEX,
+                    usage: line_buffer_usage(device),
                 });
-                (buffer, (pts.len() - 1) as u32)
+                (buffer, (points.len() - 2) as u32)
             })
             .collect();
         let fills = fill_meshes
@@ -770,6 +911,8 @@ mod width {
     pub const SET: f32 = 1.5;
     pub const ROBOT: f32 = 1.5;
     pub const REST: f32 = 5.0;
+    /// Edge of a fill with no outline of its own.
+    pub const FILL_EDGE: f32 = 0.75;
 }
 
 impl DrawBuilder<'_> {
@@ -1036,20 +1179,17 @@ impl DrawBuilder<'_> {
             theme.chassis_line,
             width::ROBOT,
         );
-        self.fill_mesh(
-            view,
-            rect,
-            clip_from_body,
-            StaticMesh::Wheels,
-            theme.chassis_line,
-        );
-        self.fill_mesh(
-            view,
-            rect,
-            clip_from_body,
-            StaticMesh::Arrow,
-            theme.chassis_line,
-        );
+        for mesh in [StaticMesh::Wheels, StaticMesh::Arrow] {
+            self.fill_mesh(view, rect, clip_from_body, mesh, theme.chassis_line);
+            self.line_mesh(
+                view,
+                rect,
+                clip_from_body,
+                mesh,
+                theme.chassis_line,
+                width::FILL_EDGE,
+            );
+        }
 
         // Rigid link M → N, with M, N and P marked.
         let (m, n, p) = (rel(s.m), rel(s.n), rel(s.p));
@@ -1187,7 +1327,8 @@ impl DrawBuilder<'_> {
         let count = match mesh {
             StaticMesh::Square | StaticMesh::Chassis => 4,
             StaticMesh::Circle => CIRCLE_SEGMENTS as u32,
-            StaticMesh::Wheels | StaticMesh::Arrow => 0,
+            StaticMesh::Wheels => 9,
+            StaticMesh::Arrow => 3,
         };
         let u = self.uniform(clip, color, width_pt, rect);
         self.push(view, Source::StaticLines(mesh), false, 0, count, u);
@@ -1197,4 +1338,39 @@ impl DrawBuilder<'_> {
 fn is_multiple(x: f64, step: f64) -> bool {
     let k = x / step;
     (k - k.round()).abs() < 1e-6
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{DRAW_WGSL, FILL_WGSL, LINE_INSTANCED_WGSL, LINE_PULLED_WGSL, LINE_WGSL};
+
+    /// lavapipe recompiles a shader whenever the value of a uniform that alone
+    /// decides a branch changes (it inlines such uniforms), which made every
+    /// frame cost a compilation (~18 ms with Mesa's disk cache, ~600 ms
+    /// without). Branches on the per-draw uniform `draw` are therefore
+    /// written with `select`; this keeps them out.
+    #[test]
+    fn no_branch_reads_the_draw_uniform() {
+        for (name, source) in [
+            ("draw.wgsl", DRAW_WGSL),
+            ("line.wgsl", LINE_WGSL),
+            ("line_pulled.wgsl", LINE_PULLED_WGSL),
+            ("line_instanced.wgsl", LINE_INSTANCED_WGSL),
+            ("fill.wgsl", FILL_WGSL),
+        ] {
+            for (n, line) in source.lines().enumerate() {
+                let code = line.split("//").next().unwrap_or("");
+                let branches = ["if ", "if(", "while ", "for ", "for(", "switch "]
+                    .iter()
+                    .any(|k| {
+                        code.trim_start().starts_with(k) || code.contains(&format!("else {k}"))
+                    });
+                assert!(
+                    !(branches && code.contains("draw.")),
+                    "{name}:{}: a branch reads the `draw` uniform; use select(): {line}",
+                    n + 1
+                );
+            }
+        }
+    }
 }

@@ -271,7 +271,10 @@ impl App {
         let egui_renderer =
             egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
         let flags = adapter.get_texture_format_features(SCENE_FORMAT).flags;
-        let msaa = if flags.sample_count_supported(4) {
+        // 4× where it is cheap; on a CPU rasterizer it triples the frame time
+        // and adds nothing visible (lines and fill edges have analytic coverage).
+        let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
+        let msaa = if flags.sample_count_supported(4) && !cpu {
             4
         } else {
             1
