@@ -21,7 +21,11 @@ fn main() -> anyhow::Result<()> {
         .and_then(|v| v.parse().ok())
         .unwrap_or(15);
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/paper.toml");
-    let scenario = Scenario::load(&path, &[])?;
+    // T_END=2000 for a long history.
+    let sets: Vec<String> = std::env::var("T_END")
+        .map(|t| vec![format!("t_end={t}")])
+        .unwrap_or_default();
+    let scenario = Scenario::load(&path, &sets)?;
     let run = simulate(&scenario.problem, &scenario.options)?;
     let scene = scene_input(&scenario, &run);
     println!(

@@ -148,6 +148,21 @@ fn window_plays_and_its_screenshot_is_a_real_picture() {
         "scene area nearly uniform ({} colours)",
         centre.len()
     );
+    // Scene colours reach the window unchanged: the theme's "inside Ωρ"
+    // green (Okabe–Ito bluish green, #009E73) is on the N trail, the box and
+    // the mode badge. (When egui sampled the scene through an sRGB view, it
+    // came out as (0, 87, 44) and this count was 0.)
+    let green = [0x00, 0x9E, 0x73, 0xFF];
+    let mut exact = 0;
+    for y in 30..510 {
+        for x in 300..950 {
+            exact += usize::from(image.pixel(x, y) == green);
+        }
+    }
+    assert!(
+        exact > 200,
+        "only {exact} pixels of the theme's green in the scene: colours changed on the way to the window"
+    );
     // The settings were remembered on exit.
     assert!(dir.join("config/intertrack/gui.json").exists());
     let _ = std::fs::remove_dir_all(dir);

@@ -462,7 +462,7 @@ impl App {
                 Some(st) => {
                     gpu.egui_renderer.update_egui_texture_from_wgpu_texture(
                         &gpu.device,
-                        &target.view,
+                        &target.egui_view,
                         wgpu::FilterMode::Linear,
                         st.egui_id,
                     );
@@ -471,7 +471,7 @@ impl App {
                 None => {
                     let egui_id = gpu.egui_renderer.register_native_texture(
                         &gpu.device,
-                        &target.view,
+                        &target.egui_view,
                         wgpu::FilterMode::Linear,
                     );
                     gpu.scene_target = Some(SceneTarget { target, egui_id });

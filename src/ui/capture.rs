@@ -9,8 +9,12 @@ use crate::render::RgbaImage;
 pub struct ColorTarget {
     /// The texture.
     pub texture: wgpu::Texture,
-    /// A view of it, to render into or sample.
+    /// A view of it, to render into.
     pub view: wgpu::TextureView,
+    /// A view for egui to sample: the same bytes without sRGB decoding
+    /// (egui's shader takes texture values as gamma-encoded; through an
+    /// sRGB view every colour of the scene came out darker, 158 → 87).
+    pub egui_view: wgpu::TextureView,
     size: [u32; 2],
 }
 
@@ -45,12 +49,17 @@ impl ColorTarget {
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
-            view_formats: &[],
+            view_formats: &[format.remove_srgb_suffix()],
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let egui_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            format: Some(format.remove_srgb_suffix()),
+            ..Default::default()
+        });
         Ok(ColorTarget {
             texture,
             view,
+            egui_view,
             size,
         })
     }
