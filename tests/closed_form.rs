@@ -290,3 +290,40 @@ fn same_seed_same_run_other_seed_other_run() {
     assert_eq!(load("7").samples, load("7").samples);
     assert_ne!(load("7").samples, load("8").samples);
 }
+
+/// What the paper leaves open: the heading. Once N sits on P, (3.1) gives
+/// ω = h2/d = (V/d)·sin ψ with ψ = φ − θ, φ the direction of Ṗ. On the
+/// paper's circle φ̇ = −1 rad/s and V = 0.1 m/s, so ψ̇ = −1 − (V/d)·sin ψ has
+/// no rest point when V/|d| = 0.5 < 1: the heading never locks onto the
+/// path, but slips a full turn every 2π/√(1 − (V/d)²) = 7.2552 s, and M
+/// traces a rosette around the circle for ever. The simulator must show
+/// exactly that period.
+#[test]
+fn on_the_papers_circle_the_heading_slips_a_turn_every_7_2552_s() {
+    let scenario = paper_with(&["t_end=200", "sample_dt=0.001"]);
+    let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
+    let (v, d) = (0.1_f64, 0.2_f64);
+    let expected = std::f64::consts::TAU / (1.0 - (v / d).powi(2)).sqrt();
+    // ψ(t) = φ(t) − θ(t) with φ = π/2 − t (Ṗ = 0.1·(sin t, cos t)); θ is unwrapped.
+    let psi = |s: &intertrack::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
+    let mut crossings = Vec::new();
+    for w in run.samples.windows(2) {
+        if w[0].t < 60.0 {
+            continue; // let the tracking error die out (|ẽ| ~ e^(−0.2 t))
+        }
+        let (a, b) = (psi(&w[0]), psi(&w[1]));
+        let k = (a / std::f64::consts::TAU).floor();
+        let level = k * std::f64::consts::TAU;
+        if b < level && a >= level {
+            crossings.push(w[0].t + (w[1].t - w[0].t) * (a - level) / (a - b));
+        }
+    }
+    assert!(crossings.len() >= 15, "{} turns of ψ in 140 s", crossings.len());
+    for pair in crossings.windows(2) {
+        let period = pair[1] - pair[0];
+        assert!(
+            (period - expected).abs() < 1e-5,
+            "heading slip period {period:.7} s, expected {expected:.7} s"
+        );
+    }
+}
