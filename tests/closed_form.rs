@@ -327,3 +327,22 @@ fn on_the_papers_circle_the_heading_slips_a_turn_every_7_2552_s() {
         );
     }
 }
+
+/// The other side of the same threshold: with |d| = 0.05 m < V/|φ̇| = 0.1 m,
+/// ψ̇ = −1 − (V/d) sin ψ has a stable rest point, sin ψ* = −d/V = −0.5 with
+/// cos ψ* > 0 (ψ* = −π/6 mod 2π), and the heading locks onto it.
+#[test]
+fn with_a_short_offset_the_heading_locks_at_the_rest_point() {
+    let scenario = paper_with(&["d=0.05", "t_end=300", "sample_dt=0.01"]);
+    let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
+    let psi = |s: &intertrack::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
+    for s in run.samples.iter().filter(|s| s.t >= 250.0) {
+        let (sin, cos) = psi(s).sin_cos();
+        assert!(
+            (sin + 0.5).abs() < 1e-4 && cos > 0.0,
+            "t = {}: ψ = {} (sin {sin}, cos {cos})",
+            s.t,
+            psi(s)
+        );
+    }
+}
