@@ -20,3 +20,22 @@ pub mod render;
 pub mod scenario;
 pub mod sim;
 pub mod ui;
+
+#[cfg(test)]
+mod docs {
+    /// The top-level documents are read by newcomers first: no merge debris.
+    #[test]
+    fn readme_and_architecture_have_no_conflict_markers() {
+        for (name, text) in [
+            ("README.md", include_str!("../README.md")),
+            ("ARCHITECTURE.md", include_str!("../ARCHITECTURE.md")),
+        ] {
+            for (n, line) in text.lines().enumerate() {
+                let marker = ["<<<<<<< ", "=======", ">>>>>>> "]
+                    .iter()
+                    .any(|m| line.starts_with(m));
+                assert!(!marker, "{name}:{}: merge conflict marker: {line}", n + 1);
+            }
+        }
+    }
+}

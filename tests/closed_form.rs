@@ -318,7 +318,11 @@ fn on_the_papers_circle_the_heading_slips_a_turn_every_7_2552_s() {
             crossings.push(w[0].t + (w[1].t - w[0].t) * (a - level) / (a - b));
         }
     }
-    assert!(crossings.len() >= 15, "{} turns of ψ in 140 s", crossings.len());
+    assert!(
+        crossings.len() >= 15,
+        "{} turns of ψ in 140 s",
+        crossings.len()
+    );
     for pair in crossings.windows(2) {
         let period = pair[1] - pair[0];
         assert!(

@@ -396,11 +396,12 @@ fn run_render(args: &RenderArgs) -> Result<(), Failure> {
         Ok(report) => {
             if !args.quiet {
                 eprintln!(
-                    "wrote {} frame{} to {} ({})",
+                    "wrote {} frame{} to {} ({}, MSAA {}x)",
                     report.frames,
                     if report.frames == 1 { "" } else { "s" },
                     report.out.display(),
-                    report.adapter
+                    report.adapter,
+                    report.msaa
                 );
             }
             Ok(())

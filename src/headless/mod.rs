@@ -174,6 +174,7 @@ pub fn scene_input(scenario: &Scenario, run: &Run) -> SceneInput {
         samples,
         reference_path,
         predicted: Some(run.samples.iter().map(|s| s.n.to_array()).collect()),
+        predicted_label: None,
         d: p.robot.d,
         rho: p.controller.rho,
         set: match p.controller.set {
@@ -236,6 +237,8 @@ pub struct RenderReport {
     pub frames: usize,
     /// The adapter used.
     pub adapter: String,
+    /// MSAA samples used (1: analytic anti-aliasing only).
+    pub msaa: u32,
     /// Where.
     pub out: PathBuf,
 }
@@ -265,6 +268,7 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     let sample_dt = render_sample_dt(scenario.options.sample_dt, job.times);
     let mut frames = SceneFrames::new(scenario, sample_dt, job)?;
     let adapter = frames.adapter();
+    let msaa = frames.msaa();
 
     let progress = progress_bar(times.len(), job.quiet);
     let fps = match job.times {
@@ -325,6 +329,7 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     Ok(RenderReport {
         frames: times.len(),
         adapter,
+        msaa,
         out: job.out.clone(),
     })
 }
@@ -370,6 +375,11 @@ impl SceneFrames {
     /// The adapter in use, e.g. `llvmpipe (…) (Cpu, Vulkan)`.
     pub fn adapter(&self) -> String {
         self.off.gpu.describe()
+    }
+
+    /// MSAA samples in use (after `RenderJob::msaa` auto and the adapter's limits).
+    pub fn msaa(&self) -> u32 {
+        self.off.renderer.sample_count()
     }
 
     /// The frame at time `t` (the nearest sample; exact when `t` is on the grid).

@@ -139,6 +139,7 @@ fn simulate(params: &DemoParams, continuous: bool) -> SceneInput {
         samples,
         reference_path,
         predicted: None,
+        predicted_label: None,
         d,
         rho,
         set,

@@ -198,7 +198,7 @@ impl Painter<'_> {
                 if frame.show_legend && area.width() >= 300.0 && area.height() >= 200.0 {
                     let robot =
                         sample.map(|s| self.pt_from_world(cam, r, DVec2::new(s.m[0], s.m[1])));
-                    self.legend(area, scene, robot);
+                    self.legend(area, scene, robot, frame.show_predicted);
                 }
                 if let Some(s) = sample {
                     let txt = format!("t = {:.2} s\n|NP| = {:.3} m", s.t, s.e[0].hypot(s.e[1]));
@@ -352,7 +352,7 @@ impl Painter<'_> {
 
     /// The legend, top-left; bottom-left instead when the robot (at `robot`, points)
     /// would be hidden under it.
-    fn legend(&self, area: Rect, scene: &SceneInput, robot: Option<Pos2>) {
+    fn legend(&self, area: Rect, scene: &SceneInput, robot: Option<Pos2>, predicted: bool) {
         let t = self.theme;
         // Compact legend in small views.
         let (font, row) = if area.height() < 420.0 {
@@ -385,8 +385,9 @@ impl Painter<'_> {
             rows.push((Swatch::Line(t.mode(m), 3.0), label));
         }
         rows.push((Swatch::Box(t.set_inside), set_name.into()));
-        if scene.predicted.is_some() && !compact {
-            rows.push((Swatch::Dashed(t.predicted, 1.5), "predicted path".into()));
+        if scene.predicted.is_some() && predicted && !compact {
+            let label = scene.predicted_label.as_deref().unwrap_or("predicted path");
+            rows.push((Swatch::Dashed(t.predicted, 1.5), label.into()));
         }
         let width = rows
             .iter()

@@ -96,6 +96,9 @@ pub struct SceneInput {
     pub reference_path: Vec<[f64; 2]>,
     /// Optional predicted path of N (drawn faint, dashed look), world frame.
     pub predicted: Option<Vec<[f64; 2]>>,
+    /// What the legend calls that path (`None`: "predicted path"). The app
+    /// draws the continuous baseline there and says so.
+    pub predicted_label: Option<String>,
     /// Offset d of N along the body x axis (may be negative: N behind the axle).
     pub d: f64,
     /// Size parameter ρ of the switching set Ωρ (half-side 1/ρ).

@@ -793,6 +793,7 @@ fn scene_for_upload(model: &Model) -> Option<SceneInput> {
         .baseline
         .as_ref()
         .map(|b| b.samples.iter().map(|s| s.n.to_array()).collect());
+    scene.predicted_label = Some("N, continuous baseline (ghost)".into());
     Some(scene)
 }
 
