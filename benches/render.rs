@@ -79,6 +79,23 @@ fn frames(c: &mut Criterion) {
             });
         }
     }
+    // The same at the end of a 2000 s run: the trail caches keep the frame
+    // cost near that of a 20 s run although M's rosette has 3x the segments.
+    let s = scenario(2000.0);
+    for (view, name) in [(ViewLayout::World, "world"), (ViewLayout::Both, "both")] {
+        let id = format!("{name}_msaa1_60_frames_2000s_trails");
+        group.bench_function(id, |b| {
+            b.iter(|| {
+                let _ = std::fs::remove_dir_all(&dir);
+                let times = FrameTimes::Range {
+                    from: 1998.0,
+                    to: 1999.99,
+                    fps: 30.0,
+                };
+                headless::render(&s, &job(times, dir.clone(), view, 1)).expect("render")
+            })
+        });
+    }
     let _ = std::fs::remove_dir_all(&dir);
     group.finish();
 }

@@ -31,9 +31,10 @@ mod docs {
             ("ARCHITECTURE.md", include_str!("../ARCHITECTURE.md")),
         ] {
             for (n, line) in text.lines().enumerate() {
-                let marker = ["<<<<<<< ", "=======", ">>>>>>> "]
-                    .iter()
-                    .any(|m| line.starts_with(m));
+                // (A bare `=======` line, not a Markdown heading underline.)
+                let marker = line.starts_with("<<<<<<< ")
+                    || line.starts_with(">>>>>>> ")
+                    || line == "=======";
                 assert!(!marker, "{name}:{}: merge conflict marker: {line}", n + 1);
             }
         }

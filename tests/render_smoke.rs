@@ -242,7 +242,11 @@ fn pulled_and_instanced_lines_draw_the_same_pixels() {
         let [(a_path, a), (b_path, b)] = &images[..] else {
             unreachable!("two paths rendered");
         };
+        eprintln!("compared {a_path:?} with {b_path:?} (MSAA {samples})");
         assert_eq!(*b_path, LinePath::Instanced);
+        let bg = a.pixel(0, h - 1);
+        let drawn = a.pixels.chunks_exact(4).filter(|p| *p != bg).count();
+        assert!(drawn > (w * h / 50) as usize, "only {drawn} pixels drawn");
         let differing = a
             .pixels
             .chunks_exact(4)
@@ -254,4 +258,118 @@ fn pulled_and_instanced_lines_draw_the_same_pixels() {
             "{a_path:?} and {b_path:?} lines differ in {differing} pixels (MSAA {samples})"
         );
     }
+}
+
+/// Long world trails go through view-sized caches (only new segments are
+/// drawn each frame). Forward in time, backwards (scrubbing) and after a
+/// resize, the picture must match drawing every segment, up to the 8-bit
+/// rounding of the cached layer.
+#[test]
+fn trail_caches_match_drawing_everything() {
+    use intertrack::headless::scene_input;
+    use intertrack::scenario::{Scenario, PAPER_TOML};
+    use intertrack::sim::simulate;
+    let scenario = Scenario::from_toml_str(
+        PAPER_TOML,
+        "paper",
+        &["t_end=800".to_string(), "sample_dt=0.01".to_string()],
+    )
+    .expect("scenario");
+    let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
+    let scene = scene_input(&scenario, &run);
+    let at = |t: f64| (t / 0.01).round() as usize;
+    let Some(mut cached) = offscreen(&scene, 481, 271) else {
+        return;
+    };
+    let Some(mut direct) = offscreen(&scene, 481, 271) else {
+        return;
+    };
+    direct.renderer.set_trail_cache(false);
+    // (time, size, caches the frame uses): a cache is built when the same
+    // camera comes twice, extended going forward, rebuilt going back, and
+    // bypassed for the first frame after a change (here, a resize).
+    for (t, size, caches) in [
+        (450.0, [481, 271], 0),
+        (600.0, [481, 271], 1),
+        (800.0, [481, 271], 1),
+        (500.0, [481, 271], 1),
+        (800.0, [481, 271], 1),
+        (800.0, [360, 200], 0),
+        (800.0, [360, 200], 1),
+    ] {
+        if cached.target.size() != size {
+            for off in [&mut cached, &mut direct] {
+                off.target =
+                    intertrack::render::OffscreenTarget::new(&off.gpu.device, size[0], size[1])
+                        .expect("target");
+            }
+        }
+        let frame = FrameState::fit(&scene, size, ViewLayout::Both, at(t));
+        let a = cached.render(&frame).expect("render");
+        assert_eq!(
+            cached.renderer.trail_caches_in_use(),
+            caches,
+            "t = {t}, {size:?}"
+        );
+        let b = direct.render(&frame).expect("render");
+        assert_eq!(direct.renderer.trail_caches_in_use(), 0);
+        let worst = a
+            .pixels
+            .iter()
+            .zip(&b.pixels)
+            .map(|(p, q)| p.abs_diff(*q))
+            .max()
+            .unwrap_or(0);
+        assert!(
+            worst <= 4,
+            "t = {t}, {size:?}: cached and direct differ by {worst}/255"
+        );
+    }
+}
+
+/// A trail bigger than the largest storage-buffer binding is drawn through
+/// aligned windows of it. With that limit lowered to 4 KiB (256 points), the
+/// demo scene's trails take many windows each, and must look exactly as
+/// when drawn one instance per segment.
+#[test]
+fn lines_longer_than_a_storage_binding_are_drawn_in_windows() {
+    use intertrack::render::{Headless, LinePath, OffscreenTarget, Renderer};
+    let scene = demo_scene(&DemoParams::default());
+    let (w, h) = (481, 271);
+    let frame = FrameState::fit(&scene, [w, h], ViewLayout::Both, scene.samples.len() - 1);
+    let mut images = Vec::new();
+    for path in [LinePath::Pulled, LinePath::Instanced] {
+        let gpu = match Headless::with_limits(|l| l.max_storage_buffer_binding_size = 4096) {
+            Ok(gpu) => gpu,
+            Err(e) => panic!("these tests need a GPU adapter, never skipped: {e}"),
+        };
+        assert_eq!(gpu.device.limits().max_storage_buffer_binding_size, 4096);
+        let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+        let mut renderer = Renderer::with_line_path(&gpu.device, &gpu.queue, format, 1, path);
+        if gpu.adapter.get_info().backend == wgpu::Backend::Vulkan {
+            assert_eq!(renderer.line_path(), path);
+        }
+        renderer.set_scene(&gpu.device, &gpu.queue, &scene);
+        let target = OffscreenTarget::new(&gpu.device, w, h).expect("target");
+        let mut off = OffscreenRenderer {
+            gpu,
+            renderer,
+            target,
+        };
+        images.push(off.render(&frame).expect("render"));
+    }
+    assert!(
+        scene.samples.len() > 256 * 4,
+        "the trails must span several windows"
+    );
+    let differing = images[0]
+        .pixels
+        .chunks_exact(4)
+        .zip(images[1].pixels.chunks_exact(4))
+        .filter(|(p, q)| p != q)
+        .count();
+    assert_eq!(
+        differing, 0,
+        "windowed and instanced lines differ in {differing} pixels"
+    );
 }

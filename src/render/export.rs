@@ -23,7 +23,8 @@ pub struct ExportOptions {
     pub theme: Theme,
     /// Pixels per point (line widths, text).
     pub scale: f32,
-    /// MSAA samples wanted (lines are anti-aliased analytically regardless).
+    /// MSAA samples wanted, 0 for the adapter's default (see
+    /// `Headless::default_samples`; lines are anti-aliased analytically regardless).
     pub msaa: u32,
     /// Follow the robot with the world camera, at this many metres per pixel
     /// (`None`: fit the whole scene).

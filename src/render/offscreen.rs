@@ -34,6 +34,17 @@ impl Headless {
 
     /// Async version of [`Headless::new`].
     pub async fn new_async() -> Result<Self, RenderError> {
+        Self::create(|_| {}).await
+    }
+
+    /// Like [`Headless::new`], with the device's limits changed by `adjust`
+    /// (tests use it to run code paths that only large scenes reach, e.g. a
+    /// small `max_storage_buffer_binding_size`; limits can only be lowered).
+    pub fn with_limits(adjust: impl FnOnce(&mut wgpu::Limits)) -> Result<Self, RenderError> {
+        pollster::block_on(Self::create(adjust))
+    }
+
+    async fn create(adjust: impl FnOnce(&mut wgpu::Limits)) -> Result<Self, RenderError> {
         // WGPU_BACKEND=gl|vulkan, WGPU_ADAPTER_NAME=... are honoured. Without
         // WGPU_BACKEND, try the primary backends (Vulkan, Metal, DX12) first and
         // only then GL: probing EGL when Vulkan works only prints noise (e.g.
@@ -68,12 +79,13 @@ impl Headless {
             }
         }
         let (instance, adapter) = found.ok_or(RenderError::NoAdapter(last_error))?;
+        let mut limits = wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits());
+        adjust(&mut limits);
         let (device, queue) = adapter
             .request_device(&wgpu::DeviceDescriptor {
                 label: Some("intertrack headless"),
                 required_features: wgpu::Features::empty(),
-                required_limits: wgpu::Limits::downlevel_defaults()
-                    .using_resolution(adapter.limits()),
+                required_limits: limits,
                 ..Default::default()
             })
             .await?;

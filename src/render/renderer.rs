@@ -18,6 +18,7 @@ const LINE_WGSL: &str = include_str!("../../shaders/line.wgsl");
 const LINE_PULLED_WGSL: &str = include_str!("../../shaders/line_pulled.wgsl");
 const LINE_INSTANCED_WGSL: &str = include_str!("../../shaders/line_instanced.wgsl");
 const FILL_WGSL: &str = include_str!("../../shaders/fill.wgsl");
+const COMPOSITE_WGSL: &str = include_str!("../../shaders/composite.wgsl");
 
 /// Most draws in one frame (size of the uniform ring).
 const MAX_DRAWS: usize = 128;
@@ -30,6 +31,9 @@ const LOD_LEVELS: usize = 14;
 const LOD_RETRACE_FROM: usize = 4;
 /// Simplification tolerance allowed when drawing, in pixels.
 const LOD_TOLERANCE_PX: f64 = 0.25;
+/// A world trail with at least this many simplified segments is drawn through
+/// its [`TrailCache`]: below it, drawing directly is cheaper than compositing.
+const CACHE_MIN_SEGMENTS: u32 = 1024;
 /// Segments used for circles.
 const CIRCLE_SEGMENTS: usize = 96;
 
@@ -76,6 +80,8 @@ enum Source {
     StaticLines(StaticMesh),
     /// A static fill mesh.
     StaticFill(StaticMesh),
+    /// The trail cache in this slot, composited over the view.
+    Cache(usize),
 }
 
 /// Static meshes in unit sizes, placed by a model matrix.
@@ -101,6 +107,42 @@ struct DrawCmd {
     fill: bool,
     first: u32,
     count: u32,
+    /// `Some(slot)`: drawn into that trail cache before the frame's pass.
+    target: Option<usize>,
+}
+
+/// What a trail cache holds: the draw it was made with (uniform bytes,
+/// source, view size, scene generation) — valid as long as none changes.
+#[derive(Clone, Debug, PartialEq)]
+struct CacheKey {
+    uniform: Vec<u8>,
+    source: Source,
+    size: [u32; 2],
+    generation: u64,
+}
+
+/// The simplified segments of one world trail, drawn into a texture the size
+/// of the view (premultiplied alpha over transparent: `ALPHA_BLENDING` into a
+/// cleared target gives exactly that). A frame composites the texture and
+/// draws only the segments added since, plus the raw recent ones, so its
+/// cost does not grow with the history while the camera stands still. Any
+/// change of camera, size, colour, width, level or scene starts it afresh.
+#[derive(Default)]
+struct TrailCache {
+    /// Texture, its view, the composite bind group, and the size.
+    texture: Option<(wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, [u32; 2])>,
+    /// What the texture holds: its key and how many segments.
+    holds: Option<(CacheKey, u32)>,
+    /// What it will hold once this frame's cache draws are encoded.
+    pending: Option<(CacheKey, u32)>,
+    /// This frame's cache pass starts from transparent.
+    clear: bool,
+    /// Used by the prepared frame, at this size.
+    used: Option<[u32; 2]>,
+    /// The key of the last prepared frame that could have used this cache.
+    /// A cache is (re)built only when a key repeats: a single frame, or a
+    /// camera that moves every frame (follow, pan), is drawn directly.
+    last_key: Option<CacheKey>,
 }
 
 struct GpuScene {
@@ -170,8 +212,18 @@ pub struct Renderer {
     points_layout: Option<wgpu::BindGroupLayout>,
     /// Group 1 for each buffer drawn from, and the frame it was last used in
     /// (a grown buffer is a new buffer; stale entries are dropped each frame).
-    points_bind_groups: HashMap<wgpu::Buffer, (wgpu::BindGroup, u64)>,
+    points_bind_groups: HashMap<(wgpu::Buffer, u64), (wgpu::BindGroup, u64)>,
     frames_encoded: u64,
+    /// The line pipeline without MSAA, for drawing into trail caches (`None`
+    /// when the main pipeline has no MSAA either).
+    line_pipeline_1x: Option<wgpu::RenderPipeline>,
+    composite_pipeline: wgpu::RenderPipeline,
+    composite_layout: wgpu::BindGroupLayout,
+    /// One per world trail (M, N, P).
+    caches: Vec<TrailCache>,
+    cache_enabled: bool,
+    /// Bumped by every `set_scene` (trail caches compare it).
+    generation: u64,
     fill_pipeline: wgpu::RenderPipeline,
     uniform_buffer: wgpu::Buffer,
     uniform_bind_group: wgpu::BindGroup,
@@ -186,7 +238,8 @@ pub struct Renderer {
     clear: wgpu::Color,
     size_px: [u32; 2],
     overlay: Overlay,
-    /// Number of segment instances drawn in the last prepared frame (for LOD checks).
+    /// Number of line segments drawn by the last prepared frame (for LOD
+    /// checks; segments held in trail caches are not drawn again).
     pub last_instances: u32,
 }
 
@@ -304,10 +357,11 @@ impl Renderer {
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let make = |label,
-                    layout: &wgpu::PipelineLayout,
-                    module: &wgpu::ShaderModule,
-                    buffers: &[Option<wgpu::VertexBufferLayout>]| {
+        let make_n = |label,
+                      layout: &wgpu::PipelineLayout,
+                      module: &wgpu::ShaderModule,
+                      buffers: &[Option<wgpu::VertexBufferLayout>],
+                      sample_count: u32| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(layout),
@@ -333,6 +387,8 @@ impl Renderer {
                 cache: None,
             })
         };
+        let make =
+            |label, layout, module, buffers| make_n(label, layout, module, buffers, sample_count);
         let line_module = |entry: &str| {
             device.create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("line.wgsl"),
@@ -368,18 +424,74 @@ impl Renderer {
                         immediate_size: 0,
                     });
                 let module = line_module(LINE_PULLED_WGSL);
-                let pipeline = make("intertrack lines (pulled)", &pulled_layout, &module, &[]);
+                let pipelines = [sample_count, 1]
+                    .map(|n| make_n("intertrack lines (pulled)", &pulled_layout, &module, &[], n));
                 let failed = pollster::block_on(scope.pop()).is_some();
-                (!failed).then_some((pipeline, points_layout))
+                (!failed).then_some((pipelines, points_layout))
             })
             .flatten();
-        let (line_pipeline, line_path, points_layout) = match pulled {
-            Some((pipeline, points_layout)) => (pipeline, LinePath::Pulled, Some(points_layout)),
+        let ([line_pipeline, line_pipeline_1x], line_path, points_layout) = match pulled {
+            Some((pipelines, points_layout)) => (pipelines, LinePath::Pulled, Some(points_layout)),
             None => {
                 let module = line_module(LINE_INSTANCED_WGSL);
-                let pipeline = make("intertrack lines", &layout, &module, &line_buffers);
-                (pipeline, LinePath::Instanced, None)
+                let pipelines = [sample_count, 1]
+                    .map(|n| make_n("intertrack lines", &layout, &module, &line_buffers, n));
+                (pipelines, LinePath::Instanced, None)
             }
+        };
+        let line_pipeline_1x = (sample_count > 1).then_some(line_pipeline_1x);
+        let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("intertrack trail cache"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::FRAGMENT,
+                ty: wgpu::BindingType::Texture {
+                    sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                    view_dimension: wgpu::TextureViewDimension::D2,
+                    multisampled: false,
+                },
+                count: None,
+            }],
+        });
+        let composite_pipeline = {
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("composite.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(COMPOSITE_WGSL.into()),
+            });
+            let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("intertrack trail cache"),
+                bind_group_layouts: &[Some(&composite_layout)],
+                immediate_size: 0,
+            });
+            let premultiplied = [Some(wgpu::ColorTargetState {
+                format: target_format,
+                blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
+                write_mask: wgpu::ColorWrites::ALL,
+            })];
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("intertrack trail cache composite"),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: wgpu::PrimitiveState::default(),
+                depth_stencil: None,
+                multisample: wgpu::MultisampleState {
+                    count: sample_count,
+                    ..Default::default()
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_main"),
+                    compilation_options: Default::default(),
+                    targets: &premultiplied,
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
         };
         let fill_pipeline = make("intertrack fills", &layout, &fill_module, &fill_buffers);
 
@@ -391,6 +503,12 @@ impl Renderer {
             points_layout,
             points_bind_groups: HashMap::new(),
             frames_encoded: 0,
+            line_pipeline_1x,
+            composite_pipeline,
+            composite_layout,
+            caches: (0..3).map(|_| TrailCache::default()).collect(),
+            cache_enabled: true,
+            generation: 0,
             fill_pipeline,
             uniform_buffer,
             uniform_bind_group,
@@ -421,6 +539,25 @@ impl Renderer {
     /// How line segments are fed to the GPU.
     pub fn line_path(&self) -> LinePath {
         self.line_path
+    }
+
+    /// How many trails the prepared frame draws through a trail cache.
+    pub fn trail_caches_in_use(&self) -> usize {
+        self.caches.iter().filter(|c| c.used.is_some()).count()
+    }
+
+    /// Turns the trail caches on (the default) or off. With them, long world
+    /// trails are kept in view-sized textures while the camera stands still,
+    /// so a frame draws only what was added since the last one; off, every
+    /// frame draws every (simplified) segment. The pictures agree to within
+    /// 8-bit rounding of the cached layer.
+    pub fn set_trail_cache(&mut self, enabled: bool) {
+        self.cache_enabled = enabled;
+        if !enabled {
+            for cache in &mut self.caches {
+                *cache = TrailCache::default();
+            }
+        }
     }
 
     /// Replaces the scene: uploads trails, reference and predicted paths once.
@@ -477,6 +614,7 @@ impl Renderer {
         rests
             .buffer
             .sync(device, queue, bytemuck::cast_slice(&rests.points), true);
+        self.generation += 1;
         self.scene = Some(GpuScene {
             input: scene.clone(),
             origin,
@@ -544,11 +682,21 @@ impl Renderer {
 
         let mut scratch: Vec<LinePoint> = Vec::new();
         let mut instances = 0;
+        for cache in &mut self.caches {
+            cache.used = None;
+            cache.pending = None;
+        }
         if let Some(scene) = &self.scene {
             let mut b = DrawBuilder {
                 draws: &mut self.draws,
                 uniforms: &mut self.uniforms,
                 scratch: &mut scratch,
+                caches: if self.cache_enabled {
+                    &mut self.caches[..]
+                } else {
+                    &mut []
+                },
+                generation: self.generation,
                 srgb,
                 scale: frame.scale,
                 theme,
@@ -560,7 +708,28 @@ impl Renderer {
                     ViewKind::Phase => b.phase_view(view, rect, scene, frame),
                 }
             }
-            instances = self.draws.iter().filter(|d| !d.fill).map(|d| d.count).sum();
+            instances = self
+                .draws
+                .iter()
+                .filter(|d| !d.fill && !matches!(d.source, Source::Cache(_)))
+                .map(|d| d.count)
+                .sum();
+        }
+        for cache in &mut self.caches {
+            let Some(size) = cache.used else {
+                continue;
+            };
+            if !matches!(&cache.texture, Some((.., held)) if *held == size) {
+                cache.texture = Some(cache_texture(
+                    device,
+                    &self.composite_layout,
+                    self.target_format,
+                    size,
+                ));
+                // A new texture holds nothing (the key has changed with the
+                // size, so this frame's cache draws start from 0 anyway).
+                cache.holds = None;
+            }
         }
         self.last_instances = instances;
         self.scratch
@@ -615,6 +784,67 @@ impl Renderer {
         target: &wgpu::TextureView,
     ) -> Vec<wgpu::CommandBuffer> {
         let extra = self.overlay.update_buffers(device, queue, encoder);
+        self.frames_encoded += 1;
+        let frame = self.frames_encoded;
+        // Trail caches first: the segments added since they were last drawn.
+        for (slot, cache) in self.caches.iter_mut().enumerate() {
+            if cache.used.is_none() {
+                continue;
+            }
+            let (Some(scene), Some((_, cache_view, _, size))) = (&self.scene, &cache.texture)
+            else {
+                continue;
+            };
+            let draws = self.draws.iter().filter(|d| d.target == Some(slot));
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("intertrack trail cache"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: cache_view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: if cache.clear {
+                                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+                            } else {
+                                wgpu::LoadOp::Load
+                            },
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
+            pass.set_scissor_rect(0, 0, size[0], size[1]);
+            let pipeline = self
+                .line_pipeline_1x
+                .as_ref()
+                .unwrap_or(&self.line_pipeline);
+            for cmd in draws {
+                let offset = (u64::from(cmd.uniform) * UNIFORM_SLOT) as u32;
+                pass.set_bind_group(0, &self.uniform_bind_group, &[offset]);
+                let Some(buffer) = source_buffer(scene, &self.statics, &self.scratch, cmd.source)
+                else {
+                    continue;
+                };
+                draw_lines(
+                    &mut pass,
+                    pipeline,
+                    cmd,
+                    buffer,
+                    self.points_layout.as_ref(),
+                    &mut self.points_bind_groups,
+                    device,
+                    frame,
+                );
+            }
+            drop(pass);
+            cache.holds = cache.pending.take();
+        }
         let (view, resolve_target) = match &self.msaa {
             Some((_, msaa_view, _)) => (msaa_view, Some(target)),
             None => (target, None),
@@ -641,12 +871,10 @@ impl Renderer {
                 multiview_mask: None,
             })
             .forget_lifetime();
-        self.frames_encoded += 1;
-        let frame = self.frames_encoded;
         if let Some(scene) = &self.scene {
             pass.set_bind_group(0, &self.uniform_bind_group, &[0]);
             for cmd in &self.draws {
-                if cmd.count == 0 {
+                if cmd.count == 0 || cmd.target.is_some() {
                     continue;
                 }
                 let rect = self.rects[cmd.view];
@@ -659,6 +887,17 @@ impl Renderer {
                     1.0,
                 );
                 pass.set_scissor_rect(rect.x, rect.y, rect.w, rect.h);
+                if let Source::Cache(slot) = cmd.source {
+                    let Some((.., group, _)) =
+                        self.caches.get(slot).and_then(|c| c.texture.as_ref())
+                    else {
+                        continue;
+                    };
+                    pass.set_pipeline(&self.composite_pipeline);
+                    pass.set_bind_group(0, group, &[]);
+                    pass.draw(0..3, 0..1);
+                    continue;
+                }
                 let offset = (u64::from(cmd.uniform) * UNIFORM_SLOT) as u32;
                 pass.set_bind_group(0, &self.uniform_bind_group, &[offset]);
                 let Some(buffer) = source_buffer(scene, &self.statics, &self.scratch, cmd.source)
@@ -669,30 +908,17 @@ impl Renderer {
                     pass.set_pipeline(&self.fill_pipeline);
                     pass.set_vertex_buffer(0, buffer.slice(..));
                     pass.draw(cmd.first..cmd.first + cmd.count, 0..1);
-                } else if let Some(points_layout) = &self.points_layout {
-                    let (group, used) = self
-                        .points_bind_groups
-                        .entry(buffer.clone())
-                        .or_insert_with(|| {
-                            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-                                label: Some("intertrack line points"),
-                                layout: points_layout,
-                                entries: &[wgpu::BindGroupEntry {
-                                    binding: 0,
-                                    resource: buffer.as_entire_binding(),
-                                }],
-                            });
-                            (group, frame)
-                        });
-                    *used = frame;
-                    pass.set_pipeline(&self.line_pipeline);
-                    pass.set_bind_group(1, &*group, &[]);
-                    pass.draw(cmd.first * 6..(cmd.first + cmd.count) * 6, 0..1);
                 } else {
-                    pass.set_pipeline(&self.line_pipeline);
-                    pass.set_vertex_buffer(0, buffer.slice(..));
-                    pass.set_vertex_buffer(1, buffer.slice(16..));
-                    pass.draw(0..6, cmd.first..cmd.first + cmd.count);
+                    draw_lines(
+                        &mut pass,
+                        &self.line_pipeline,
+                        cmd,
+                        buffer,
+                        self.points_layout.as_ref(),
+                        &mut self.points_bind_groups,
+                        device,
+                        frame,
+                    );
                 }
             }
         }
@@ -759,6 +985,113 @@ fn color_in(c: Rgba, srgb: bool) -> [f32; 4] {
     }
 }
 
+/// Records one line draw: pulled from a storage buffer (group 1, cached per
+/// buffer window and marked used in `frame`) when `points_layout` is given,
+/// otherwise one instance per segment.
+///
+/// A buffer larger than the device's largest storage binding (128 MiB, 8M
+/// points, by default) is bound in aligned windows, one draw per window.
+// `wgpu::Buffer` hashes and compares by its id, which never changes: the
+// interior mutability clippy sees cannot move a key.
+#[allow(clippy::too_many_arguments, clippy::mutable_key_type)]
+fn draw_lines(
+    pass: &mut wgpu::RenderPass<'static>,
+    pipeline: &wgpu::RenderPipeline,
+    cmd: &DrawCmd,
+    buffer: &wgpu::Buffer,
+    points_layout: Option<&wgpu::BindGroupLayout>,
+    bind_groups: &mut HashMap<(wgpu::Buffer, u64), (wgpu::BindGroup, u64)>,
+    device: &wgpu::Device,
+    frame: u64,
+) {
+    pass.set_pipeline(pipeline);
+    match points_layout {
+        Some(layout) => {
+            const POINT: u64 = std::mem::size_of::<LinePoint>() as u64;
+            let limits = device.limits();
+            let max_binding = limits.max_storage_buffer_binding_size.min(buffer.size());
+            let align = u64::from(limits.min_storage_buffer_offset_alignment).max(POINT);
+            let (mut first, end) = (u64::from(cmd.first), u64::from(cmd.first + cmd.count));
+            while first < end {
+                // Window [offset, offset + size) holds points base..base + n;
+                // segment j needs points j and j + 1.
+                let offset = if buffer.size() <= max_binding {
+                    0
+                } else {
+                    first * POINT / align * align
+                };
+                let size = (buffer.size() - offset).min(max_binding) / POINT * POINT;
+                let (base, n) = (offset / POINT, size / POINT);
+                let last = end.min(base + n - 1);
+                if last <= first {
+                    return; // a window smaller than one segment: nothing sane to draw
+                }
+                let (group, used) =
+                    bind_groups
+                        .entry((buffer.clone(), offset))
+                        .or_insert_with(|| {
+                            let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                                label: Some("intertrack line points"),
+                                layout,
+                                entries: &[wgpu::BindGroupEntry {
+                                    binding: 0,
+                                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                                        buffer,
+                                        offset,
+                                        size: wgpu::BufferSize::new(size),
+                                    }),
+                                }],
+                            });
+                            (group, frame)
+                        });
+                *used = frame;
+                pass.set_bind_group(1, &*group, &[]);
+                let vertices = |j: u64| ((j - base) * 6) as u32;
+                pass.draw(vertices(first)..vertices(last), 0..1);
+                first = last;
+            }
+        }
+        None => {
+            pass.set_vertex_buffer(0, buffer.slice(..));
+            pass.set_vertex_buffer(1, buffer.slice(16..));
+            pass.draw(0..6, cmd.first..cmd.first + cmd.count);
+        }
+    }
+}
+
+/// A trail cache texture of `size` in `format`, its view and composite bind group.
+fn cache_texture(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    format: wgpu::TextureFormat,
+    size: [u32; 2],
+) -> (wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, [u32; 2]) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("intertrack trail cache"),
+        size: wgpu::Extent3d {
+            width: size[0].max(1),
+            height: size[1].max(1),
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("intertrack trail cache"),
+        layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(&view),
+        }],
+    });
+    (texture, view, group, size)
+}
+
 fn source_buffer<'a>(
     scene: &'a GpuScene,
     statics: &'a StaticBuffers,
@@ -780,6 +1113,7 @@ fn source_buffer<'a>(
         }
         Source::StaticLines(m) => &statics.lines.get(m as usize)?.0,
         Source::StaticFill(m) => &statics.fills.get(m as usize)?.0,
+        Source::Cache(_) => return None,
     })
 }
 
@@ -892,6 +1226,9 @@ struct DrawBuilder<'a> {
     draws: &'a mut Vec<DrawCmd>,
     uniforms: &'a mut Vec<DrawUniform>,
     scratch: &'a mut Vec<LinePoint>,
+    /// Trail caches by slot (empty: caching off).
+    caches: &'a mut [TrailCache],
+    generation: u64,
     srgb: bool,
     scale: f32,
     theme: &'a Theme,
@@ -923,10 +1260,26 @@ impl DrawBuilder<'_> {
         fill: bool,
         first: u32,
         count: u32,
+        uniform: DrawUniform,
+    ) -> bool {
+        self.push_to(None, view, source, fill, first, count, uniform)
+    }
+
+    /// Like `push`, into trail cache `target` when `Some`. False when the
+    /// draw list is full (nothing pushed).
+    #[allow(clippy::too_many_arguments)]
+    fn push_to(
+        &mut self,
+        target: Option<usize>,
+        view: usize,
+        source: Source,
+        fill: bool,
+        first: u32,
+        count: u32,
         mut uniform: DrawUniform,
-    ) {
+    ) -> bool {
         if count == 0 || self.uniforms.len() >= MAX_DRAWS {
-            return;
+            return false;
         }
         uniform.palette = self.palette;
         self.uniforms.push(uniform);
@@ -937,7 +1290,80 @@ impl DrawBuilder<'_> {
             fill,
             first,
             count,
+            target,
         });
+        true
+    }
+
+    /// A world trail (M, N or P) through its cache when it is long enough:
+    /// the cached simplified segments, composited, then the ones added since
+    /// the cache was last drawn (into the cache), then the recent raw ones.
+    #[allow(clippy::too_many_arguments)]
+    fn trail_cached(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        scene: &GpuScene,
+        trail: Trail,
+        upto: usize,
+        metres_per_px: f64,
+        mut u: DrawUniform,
+    ) {
+        let slot = trail as usize;
+        let Some(gpu) = scene.trails.get(slot).and_then(Option::as_ref) else {
+            return;
+        };
+        let prefix = gpu
+            .lod
+            .prefix(upto, (LOD_TOLERANCE_PX * metres_per_px) as f32);
+        let level = prefix
+            .level
+            .filter(|_| prefix.level_segments.count >= CACHE_MIN_SEGMENTS);
+        let (Some(k), true) = (level, slot < self.caches.len()) else {
+            return self.trail(view, scene, trail, upto, metres_per_px, u);
+        };
+        if trail == Trail::N {
+            u.use_palette = 1;
+        }
+        u.palette = self.palette;
+        let size = [rect.w, rect.h];
+        let key = CacheKey {
+            uniform: bytemuck::bytes_of(&u).to_vec(),
+            source: Source::TrailLevel(trail, k),
+            size,
+            generation: self.generation,
+        };
+        let total = prefix.level_segments.count;
+        let cache = &mut self.caches[slot];
+        let holds = matches!(&cache.holds, Some((held, _)) if *held == key);
+        let repeats = cache.last_key.as_ref() == Some(&key);
+        cache.last_key = Some(key.clone());
+        if !holds && !repeats {
+            return self.trail(view, scene, trail, upto, metres_per_px, u);
+        }
+        let from = match &cache.holds {
+            Some((held, n)) if *held == key && *n <= total => *n,
+            _ => 0,
+        };
+        let drawn = total == from
+            || self.push_to(
+                Some(slot),
+                view,
+                Source::TrailLevel(trail, k),
+                false,
+                prefix.level_segments.first + from,
+                total - from,
+                u,
+            );
+        if !drawn || !self.push(view, Source::Cache(slot), false, 0, 3, u) {
+            return; // the draw list is full
+        }
+        let cache = &mut self.caches[slot];
+        cache.clear = from == 0;
+        cache.used = Some(size);
+        cache.pending = Some((key, total));
+        let r = prefix.raw_segments;
+        self.push(view, Source::TrailRaw(trail), false, r.first, r.count, u);
     }
 
     fn uniform(
@@ -1147,11 +1573,11 @@ impl DrawBuilder<'_> {
 
         // Trails up to now.
         let u = self.uniform(clip_from_world, theme.p_trail, width::P_TRAIL, rect);
-        self.trail(view, scene, Trail::P, upto, mpp, u);
+        self.trail_cached(view, rect, scene, Trail::P, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.m_trail, width::M_TRAIL, rect);
-        self.trail(view, scene, Trail::M, upto, mpp, u);
+        self.trail_cached(view, rect, scene, Trail::M, upto, mpp, u);
         let u = self.uniform(clip_from_world, theme.text, width::N_TRAIL, rect);
-        self.trail(view, scene, Trail::N, upto, mpp, u);
+        self.trail_cached(view, rect, scene, Trail::N, upto, mpp, u);
         // N does not move while control is off: mark where it rests.
         let mut u = self.uniform(clip_from_world, theme.text, width::REST, rect);
         u.use_palette = 1;

@@ -23,6 +23,10 @@ use crate::render::{FrameState, Renderer, SceneInput, Theme, ViewLayout};
 use crate::scenario::Scenario;
 
 /// Colour format of the scene texture egui samples.
+/// The scene texture's format: sRGB, so that blending happens in linear light
+/// exactly as in headless frames; egui samples it through an `Rgba8Unorm`
+/// view. Adapters that cannot view a texture in another format (some GL
+/// drivers) get `Rgba8Unorm` instead, blended in gamma space.
 const SCENE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
 /// How the app is started (from `intertrack gui`).
@@ -270,7 +274,16 @@ impl App {
         }
         let egui_renderer =
             egui_wgpu::Renderer::new(&device, format, egui_wgpu::RendererOptions::default());
-        let flags = adapter.get_texture_format_features(SCENE_FORMAT).flags;
+        let scene_format = if adapter
+            .get_downlevel_capabilities()
+            .flags
+            .contains(wgpu::DownlevelFlags::VIEW_FORMATS)
+        {
+            SCENE_FORMAT
+        } else {
+            SCENE_FORMAT.remove_srgb_suffix()
+        };
+        let flags = adapter.get_texture_format_features(scene_format).flags;
         // 4× where it is cheap; on a CPU rasterizer it triples the frame time
         // and adds nothing visible (lines and fill edges have analytic coverage).
         let cpu = adapter.get_info().device_type == wgpu::DeviceType::Cpu;
@@ -279,7 +292,7 @@ impl App {
         } else {
             1
         };
-        let scene_renderer = Renderer::new(&device, &queue, SCENE_FORMAT, msaa);
+        let scene_renderer = Renderer::new(&device, &queue, scene_format, msaa);
         let max_side = device.limits().max_texture_dimension_2d as usize;
         let egui_state = egui_winit::State::new(
             self.egui_ctx.clone(),
@@ -421,7 +434,14 @@ impl App {
                     match size
                         .ok_or_else(|| "no scene rendered yet".to_string())
                         .and_then(|size| {
-                            start_recording(&gpu.device, &self.model, &path, fps, size)
+                            start_recording(
+                                &gpu.device,
+                                gpu.scene_renderer.target_format(),
+                                &self.model,
+                                &path,
+                                fps,
+                                size,
+                            )
                         }) {
                         Ok(rec) => {
                             self.model.recording = Some(RecordingStatus {
@@ -457,7 +477,8 @@ impl App {
             .as_ref()
             .is_none_or(|t| t.target.size() != want);
         if recreate {
-            let target = ColorTarget::new(&gpu.device, SCENE_FORMAT, want, true)?;
+            let format = gpu.scene_renderer.target_format();
+            let target = ColorTarget::new(&gpu.device, format, want, true)?;
             match gpu.scene_target.as_mut() {
                 Some(st) => {
                     gpu.egui_renderer.update_egui_texture_from_wgpu_texture(
@@ -821,6 +842,7 @@ fn frame_state(model: &Model, size_px: [u32; 2], scale: f32) -> FrameState {
 
 fn start_recording(
     device: &wgpu::Device,
+    format: wgpu::TextureFormat,
     model: &Model,
     path: &Path,
     fps: u32,
@@ -848,7 +870,7 @@ fn start_recording(
         ),
         _ => return Err(format!("{}: use a .gif or .apng file", path.display())),
     };
-    let target = ColorTarget::new(device, SCENE_FORMAT, size, false).map_err(|e| e.to_string())?;
+    let target = ColorTarget::new(device, format, size, false).map_err(|e| e.to_string())?;
     Ok(Recording {
         writer: SequenceWriter::spawn(sink, 4),
         target,

@@ -37,6 +37,7 @@ impl ColorTarget {
         if sampled {
             usage |= wgpu::TextureUsages::TEXTURE_BINDING;
         }
+        let egui_format = [format.remove_srgb_suffix()];
         let texture = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("intertrack gui target"),
             size: wgpu::Extent3d {
@@ -49,13 +50,23 @@ impl ColorTarget {
             dimension: wgpu::TextureDimension::D2,
             format,
             usage,
-            view_formats: &[format.remove_srgb_suffix()],
+            // Only a sampled sRGB texture needs a second view format (which
+            // needs `DownlevelFlags::VIEW_FORMATS`; the app checks).
+            view_formats: if sampled && format.is_srgb() {
+                &egui_format
+            } else {
+                &[]
+            },
         });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-        let egui_view = texture.create_view(&wgpu::TextureViewDescriptor {
-            format: Some(format.remove_srgb_suffix()),
-            ..Default::default()
-        });
+        let egui_view = if sampled && format.is_srgb() {
+            texture.create_view(&wgpu::TextureViewDescriptor {
+                format: Some(egui_format[0]),
+                ..Default::default()
+            })
+        } else {
+            view.clone()
+        };
         Ok(ColorTarget {
             texture,
             view,
