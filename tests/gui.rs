@@ -395,3 +395,15 @@ fn the_rendered_theorem_badge_turns_from_green_to_red() {
         .expand(4.0);
     assert!(pixels_like(&mut h, badge, red) > 100, "a red badge");
 }
+
+/// The panels as a user sees them, against `tests/snapshots/gui_paper_panels.png`
+/// (egui_kittest's own comparison: on failure it writes `.new.png` and
+/// `.diff.png` beside it; `UPDATE_SNAPSHOTS=1 cargo test` accepts a change).
+/// The scene area is a placeholder here: the scene itself has its own
+/// golden images (`tests/golden.rs`).
+#[test]
+fn the_panels_look_as_they_did() {
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(3);
+    h.snapshot("gui_paper_panels");
+}
