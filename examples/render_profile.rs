@@ -50,6 +50,18 @@ fn main() -> anyhow::Result<()> {
             off.gpu.describe()
         );
     }
+    {
+        // Scene upload (what one slider step in the app costs on the GPU side).
+        let mut off = OffscreenRenderer::with_samples(&scene, 1280, 720, 1)?;
+        let mut times = vec![];
+        for _ in 0..n {
+            let t = Instant::now();
+            off.renderer
+                .set_scene(&off.gpu.device, &off.gpu.queue, &scene);
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        println!("set_scene: {:.2} ms", median(times));
+    }
     // ONLY=k runs the k-th configuration alone (for a profiler).
     let only: Option<usize> = std::env::var("ONLY").ok().and_then(|v| v.parse().ok());
     for (k, (size, layout, overlay, msaa)) in [

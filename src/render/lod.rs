@@ -63,7 +63,7 @@ pub struct Level {
     pub points: Vec<LinePoint>,
     /// `chunk_end[c]`: number of points in `points` once chunk `c` is included.
     pub chunk_end: Vec<u32>,
-    /// Cells (of side `tolerance`, per mode) within one cell of kept segments;
+    /// Cells (of side `tolerance`, per mode) that kept segments pass through;
     /// `None` when retrace removal is off for this level.
     covered: Option<HashSet<u64, BuildHasherDefault<CellHasher>>>,
 }
@@ -79,20 +79,22 @@ impl Level {
             for i in 0..pts.len().saturating_sub(1) {
                 let (a, b) = (pts[i], pts[i + 1]);
                 let cells = segment_cells(a.pos, b.pos, cell, a.mode());
-                if cells
-                    .iter()
-                    .all(|&(x, y, m)| covered.contains(&cell_key(x, y, m)))
-                {
+                // A later segment counts as a retrace when each of its cells
+                // lies within one cell (3x3 neighbourhood) of a cell of a kept
+                // segment. Only kept cells are stored and the neighbourhood is
+                // searched when testing: 9x fewer inserts than storing every
+                // neighbourhood, and the same answer.
+                let near = |&(x, y, m): &(i32, i32, u32)| {
+                    covered.contains(&cell_key(x, y, m))
+                        || (-1..=1).any(|dx| {
+                            (-1..=1).any(|dy| covered.contains(&cell_key(x + dx, y + dy, m)))
+                        })
+                };
+                if cells.iter().all(near) {
                     pts[i].style |= PEN_UP;
                 } else {
-                    // Mark the 3x3 neighbourhood: a later segment counts as a
-                    // retrace when it stays within about two cells of this one.
                     for &(x, y, m) in &cells {
-                        for dx in -1..=1 {
-                            for dy in -1..=1 {
-                                covered.insert(cell_key(x + dx, y + dy, m));
-                            }
-                        }
+                        covered.insert(cell_key(x, y, m));
                     }
                 }
             }
