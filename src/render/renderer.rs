@@ -1768,7 +1768,9 @@ fn is_multiple(x: f64, step: f64) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{DRAW_WGSL, FILL_WGSL, LINE_INSTANCED_WGSL, LINE_PULLED_WGSL, LINE_WGSL};
+    use super::{
+        COMPOSITE_WGSL, DRAW_WGSL, FILL_WGSL, LINE_INSTANCED_WGSL, LINE_PULLED_WGSL, LINE_WGSL,
+    };
 
     /// lavapipe recompiles a shader whenever the value of a uniform that alone
     /// decides a branch changes (it inlines such uniforms), which made every
@@ -1783,6 +1785,7 @@ mod tests {
             ("line_pulled.wgsl", LINE_PULLED_WGSL),
             ("line_instanced.wgsl", LINE_INSTANCED_WGSL),
             ("fill.wgsl", FILL_WGSL),
+            ("composite.wgsl", COMPOSITE_WGSL),
         ] {
             for (n, line) in source.lines().enumerate() {
                 let code = line.split("//").next().unwrap_or("");
@@ -1798,5 +1801,22 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The same for egui's shader, which the app and the overlay run
+    /// through the patched egui-wgpu in `vendor/egui-wgpu` (see its
+    /// PATCH.md): with stock egui-wgpu the app ran 3x slower on lavapipe.
+    #[test]
+    fn the_patched_egui_shader_branches_on_constants_only() {
+        let egui = include_str!("../../vendor/egui-wgpu/src/egui.wgsl");
+        for (n, line) in egui.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            assert!(
+                !(code.contains("if ") && code.contains("r_locals.")),
+                "vendor/egui-wgpu/src/egui.wgsl:{}: a branch on the uniform: {line}",
+                n + 1
+            );
+        }
+        assert!(egui.contains("override DITHERING: bool"));
     }
 }
