@@ -357,11 +357,12 @@ impl Renderer {
             blend: Some(wgpu::BlendState::ALPHA_BLENDING),
             write_mask: wgpu::ColorWrites::ALL,
         })];
-        let make_n = |label,
-                      layout: &wgpu::PipelineLayout,
-                      module: &wgpu::ShaderModule,
-                      buffers: &[Option<wgpu::VertexBufferLayout>],
-                      sample_count: u32| {
+        let make_with = |label,
+                         layout: &wgpu::PipelineLayout,
+                         module: &wgpu::ShaderModule,
+                         buffers: &[Option<wgpu::VertexBufferLayout>],
+                         sample_count: u32,
+                         targets: &[Option<wgpu::ColorTargetState>]| {
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
                 label: Some(label),
                 layout: Some(layout),
@@ -381,11 +382,18 @@ impl Renderer {
                     module,
                     entry_point: Some("fs_main"),
                     compilation_options: Default::default(),
-                    targets: &targets,
+                    targets,
                 }),
                 multiview_mask: None,
                 cache: None,
             })
+        };
+        let make_n = |label,
+                      layout: &wgpu::PipelineLayout,
+                      module: &wgpu::ShaderModule,
+                      buffers: &[Option<wgpu::VertexBufferLayout>],
+                      sample_count: u32| {
+            make_with(label, layout, module, buffers, sample_count, &targets)
         };
         let make =
             |label, layout, module, buffers| make_n(label, layout, module, buffers, sample_count);
@@ -468,30 +476,14 @@ impl Renderer {
                 blend: Some(wgpu::BlendState::PREMULTIPLIED_ALPHA_BLENDING),
                 write_mask: wgpu::ColorWrites::ALL,
             })];
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("intertrack trail cache composite"),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: wgpu::PrimitiveState::default(),
-                depth_stencil: None,
-                multisample: wgpu::MultisampleState {
-                    count: sample_count,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &premultiplied,
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
+            make_with(
+                "intertrack trail cache composite",
+                &layout,
+                &module,
+                &[],
+                sample_count,
+                &premultiplied,
+            )
         };
         let fill_pipeline = make("intertrack fills", &layout, &fill_module, &fill_buffers);
 
