@@ -432,22 +432,22 @@ impl Renderer {
                         immediate_size: 0,
                     });
                 let module = line_module(LINE_PULLED_WGSL);
-                let pipelines = [sample_count, 1]
-                    .map(|n| make_n("intertrack lines (pulled)", &pulled_layout, &module, &[], n));
+                let make = |n| make_n("intertrack lines (pulled)", &pulled_layout, &module, &[], n);
+                let pipelines = (make(sample_count), (sample_count > 1).then(|| make(1)));
                 let failed = pollster::block_on(scope.pop()).is_some();
                 (!failed).then_some((pipelines, points_layout))
             })
             .flatten();
-        let ([line_pipeline, line_pipeline_1x], line_path, points_layout) = match pulled {
+        // The 1x copy (for trail caches) only when the main pipeline has MSAA.
+        let ((line_pipeline, line_pipeline_1x), line_path, points_layout) = match pulled {
             Some((pipelines, points_layout)) => (pipelines, LinePath::Pulled, Some(points_layout)),
             None => {
                 let module = line_module(LINE_INSTANCED_WGSL);
-                let pipelines = [sample_count, 1]
-                    .map(|n| make_n("intertrack lines", &layout, &module, &line_buffers, n));
+                let make = |n| make_n("intertrack lines", &layout, &module, &line_buffers, n);
+                let pipelines = (make(sample_count), (sample_count > 1).then(|| make(1)));
                 (pipelines, LinePath::Instanced, None)
             }
         };
-        let line_pipeline_1x = (sample_count > 1).then_some(line_pipeline_1x);
         let composite_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("intertrack trail cache"),
             entries: &[wgpu::BindGroupLayoutEntry {
