@@ -56,6 +56,24 @@ fn runs(c: &mut Criterion) {
             black_box(csv.finish().expect("writes"))
         })
     });
+    // The same on the formatter threads of `output::stream_csv`, as
+    // `intertrack simulate` runs it (one core simulates, the others format).
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let formatters = cores.saturating_sub(1).max(1);
+    c.bench_function("pipeline_200s_dt0.01_csv_threads", |b| {
+        b.iter(|| {
+            let mut out = std::io::sink();
+            let (run, written) = output::stream_csv(&mut out, formatters, |sink| {
+                simulate_into(&s.problem, &s.options, sink)
+            });
+            written.expect("writes");
+            black_box(run.expect("runs"))
+        })
+    });
+    // The simulation alone, no samples taken.
+    c.bench_function("simulate_200s_no_samples", |b| {
+        b.iter(|| simulate_into(&s.problem, &s.options, &mut intertrack::sim::NoSamples))
+    });
     // The rows alone: 20 001 samples formatted (divide by 20 001 for a row).
     let run = simulate(&s.problem, &s.options).expect("runs");
     c.bench_function("csv_rows_20001", |b| {
@@ -65,6 +83,17 @@ fn runs(c: &mut Criterion) {
                 csv.accept(black_box(sample));
             }
             black_box(csv.finish().expect("writes"))
+        })
+    });
+    c.bench_function("csv_rows_20001_threads", |b| {
+        b.iter(|| {
+            let mut out = std::io::sink();
+            let ((), written) = output::stream_csv(&mut out, formatters, |sink| {
+                run.samples
+                    .iter()
+                    .for_each(|sample| sink.accept(black_box(sample)));
+            });
+            written.expect("writes")
         })
     });
     c.bench_function("csv_in_memory_20001", |b| {

@@ -3,7 +3,7 @@
 use clap::Args;
 
 use super::{load, Failure, ScenarioArgs};
-use crate::output::{self, CsvWriter, Destination};
+use crate::output::{self, Destination};
 use crate::scenario::Scenario;
 use crate::sim::{simulate, simulate_into, Mode, Run};
 
@@ -43,16 +43,19 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     if let Some(json) = &args.json {
         json.check()?;
     }
-    // Rows stream through a 64 KiB buffer into the temporary file (or
-    // stdout): memory does not grow with the number of rows.
-    let out = args.out.create()?;
-    let mut csv = CsvWriter::new(out);
-    let run = simulate_into(&scenario.problem, &scenario.options, &mut csv)
-        .map_err(run_failed(&scenario))?;
-    let out = match csv.finish() {
-        Ok(out) => out,
-        Err(e) => return Err(args.out.io_error(e).into()),
-    };
+    // Rows are formatted on worker threads while the simulation runs and
+    // written here in order: memory does not grow with the number of rows.
+    let mut out = args.out.create()?;
+    // One core simulates; the others format (at least one formatter).
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let formatters = cores.saturating_sub(1).max(1);
+    let (run, written) = output::stream_csv(&mut out, formatters, |sink| {
+        simulate_into(&scenario.problem, &scenario.options, sink)
+    });
+    let run = run.map_err(run_failed(&scenario))?;
+    if let Err(e) = written {
+        return Err(args.out.io_error(e).into());
+    }
     out.commit()?;
     if let Some(json) = &args.json {
         let mut text = serde_json::to_string_pretty(&output::summary_json(&run))

@@ -16,7 +16,7 @@ use std::str::FromStr;
 use crate::sim::Run;
 
 mod csv;
-pub use csv::{csv, csv_row, push_f64, row_values, CsvWriter, CSV_HEADER};
+pub use csv::{csv, csv_row, push_f64, row_values, stream_csv, CsvWriter, CSV_HEADER};
 
 /// Errors while writing output.
 #[derive(Debug, thiserror::Error)]
@@ -246,7 +246,10 @@ impl OutputFile {
         }
     }
 
-    /// Finishes: flushes, and for a file syncs it and renames it into place.
+    /// Finishes: flushes, and for a file renames it into place. There is no
+    /// `fsync`: a run that is killed or fails leaves the destination as it
+    /// was, but durability across a power cut is left to the OS (the sync
+    /// took 5–10 ms a file here, more than writing the rows).
     pub fn commit(mut self) -> Result<(), OutputError> {
         let target = std::mem::replace(&mut self.target, Target::Done);
         let result = match target {
@@ -254,8 +257,7 @@ impl OutputFile {
                 let done = file
                     .into_inner()
                     .map_err(io::IntoInnerError::into_error)
-                    .and_then(|f| f.sync_all())
-                    .and_then(|()| std::fs::rename(&tmp, &self.path));
+                    .and_then(|_| std::fs::rename(&tmp, &self.path));
                 if done.is_err() {
                     let _ = std::fs::remove_file(&tmp);
                 }
