@@ -13,8 +13,8 @@ use crate::render::encode::{
     self, ApngWriter, FrameSink, GifWriter, ParallelFrameWriter, SequenceWriter,
 };
 use crate::render::{
-    FrameState, Mode as RenderMode, OffscreenRenderer, RenderError, RgbaImage, SceneInput,
-    SwitchSet, Theme, TrailSample, ViewLayout,
+    FrameState, Mode as RenderMode, OffscreenRenderer, PredictedPath, RenderError, RgbaImage,
+    SceneInput, SwitchSet, Theme, TrailSample, ViewLayout,
 };
 pub mod atlas;
 
@@ -150,8 +150,7 @@ impl OutputKind {
 /// Converts a simulation run into the renderer's plain input.
 pub fn scene_input(scenario: &Scenario, run: &Run) -> SceneInput {
     let samples = run.samples.iter().map(trail_sample).collect();
-    let predicted = run.samples.iter().map(|s| s.n.to_array()).collect();
-    scene_from(scenario, samples, predicted)
+    scene_from(scenario, samples)
 }
 
 /// What the renderer keeps of a simulation sample.
@@ -177,26 +176,19 @@ fn trail_sample(s: &crate::sim::Sample) -> TrailSample {
 #[derive(Default)]
 struct TrailSink {
     samples: Vec<TrailSample>,
-    predicted: Vec<[f64; 2]>,
 }
 
 impl crate::sim::SampleSink for TrailSink {
     fn accept(&mut self, sample: &crate::sim::Sample) {
         self.samples.push(trail_sample(sample));
-        self.predicted.push(sample.n.to_array());
     }
     fn reserve(&mut self, count: usize) {
         self.samples.reserve_exact(count);
-        self.predicted.reserve_exact(count);
     }
 }
 
-/// The scene of `scenario` with these samples and predicted path.
-fn scene_from(
-    scenario: &Scenario,
-    samples: Vec<TrailSample>,
-    predicted: Vec<[f64; 2]>,
-) -> SceneInput {
+/// The scene of `scenario` with these samples; the predicted path is their N.
+fn scene_from(scenario: &Scenario, samples: Vec<TrailSample>) -> SceneInput {
     let p = &scenario.problem;
     let reference_path = p
         .reference
@@ -207,7 +199,7 @@ fn scene_from(
     SceneInput {
         samples,
         reference_path,
-        predicted: Some(predicted),
+        predicted: Some(PredictedPath::SamplesN),
         predicted_label: None,
         d: p.robot.d,
         rho: p.controller.rho,
@@ -416,7 +408,7 @@ impl SceneFrames {
         options.sample_dt = sample_dt;
         let mut sink = TrailSink::default();
         simulate_into(&scenario.problem, &options, &mut sink)?;
-        let scene = scene_from(scenario, sink.samples, sink.predicted);
+        let scene = scene_from(scenario, sink.samples);
         let frame = FrameState::fit(&scene, job.size, job.view, 0);
         let n_samples = scene.samples.len();
         // The renderer takes the scene over: no second copy of the samples.

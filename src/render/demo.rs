@@ -5,7 +5,7 @@
 //! the renderer can be exercised on its own: a circular reference and a robot
 //! that starts off the circle and spirals onto it through all control modes.
 
-use super::scene::{Mode, SceneInput, SwitchSet, TrailSample};
+use super::scene::{Mode, PredictedPath, SceneInput, SwitchSet, TrailSample};
 
 /// Parameters of [`demo_scene`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -46,7 +46,9 @@ impl Default for DemoParams {
 pub fn demo_scene(params: &DemoParams) -> SceneInput {
     let mut scene = simulate(params, false);
     let continuous = simulate(params, true);
-    scene.predicted = Some(continuous.samples.iter().map(|s| s.n).collect());
+    scene.predicted = Some(PredictedPath::Points(
+        continuous.samples.iter().map(|s| s.n).collect(),
+    ));
     scene
 }
 

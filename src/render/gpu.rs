@@ -200,6 +200,14 @@ impl GpuTrail {
             self.raw
                 .append(device, queue, offset, bytemuck::cast_slice(&batch));
             self.lod.extend(batch.iter().copied());
+            if batch.len() == EXTEND_BATCH {
+                // A long upload: let wgpu free this batch's staging copy
+                // before the next (on a CPU adapter it is host memory, and
+                // a whole trail's worth was ~12 B a sample of peak memory).
+                queue.submit(std::iter::empty());
+                // A failed wait only means the memory is freed later.
+                let _ = device.poll(wgpu::PollType::wait_indefinitely());
+            }
         }
         self.sync(device, queue);
     }

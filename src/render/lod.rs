@@ -247,6 +247,16 @@ impl LodTrail {
         self
     }
 
+    /// Frees the cells that retrace removal looks segments up in (for a
+    /// trail that never retraces, like M's rosette, they are most of its
+    /// CPU memory: ~20 B a raw sample). Chunks simplified afterwards are kept
+    /// whole at every level; for a trail that is complete, nothing changes.
+    pub fn forget_retrace_cells(&mut self) {
+        for level in &mut self.levels {
+            level.covered = None;
+        }
+    }
+
     /// Index of the finest level [`LodTrail::prefix`] would pick for
     /// `max_tolerance` (`None`: raw samples).
     pub fn level_for(&self, max_tolerance: f32) -> Option<usize> {

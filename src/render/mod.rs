@@ -72,7 +72,9 @@ pub use heatmap::{
 };
 pub use offscreen::{Headless, OffscreenRenderer, OffscreenTarget, RgbaImage};
 pub use renderer::{LinePath, Renderer};
-pub use scene::{Mode, SceneInput, SwitchSet, TrailSample, ViewLayout};
+pub use scene::{
+    Mode, PredictedPath, PredictedPoints, SceneInput, SwitchSet, TrailSample, ViewLayout,
+};
 pub use theme::{Rgba, Theme};
 
 /// Errors of the renderer and its headless / encoding helpers.

@@ -396,8 +396,8 @@ impl Painter<'_> {
         };
         add(&mut scene.reference_path.iter().copied());
         if frame.show_predicted {
-            if let Some(p) = &scene.predicted {
-                add(&mut p.iter().copied());
+            if let Some(mut p) = scene.predicted_points() {
+                add(&mut p);
             }
         }
         let upto = frame.sample.saturating_add(1).min(scene.samples.len());

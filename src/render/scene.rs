@@ -83,6 +83,45 @@ impl SwitchSet {
     }
 }
 
+/// The faint, dashed path of N drawn whole under the trails.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PredictedPath {
+    /// These points, world frame (the app: N of the continuous baseline).
+    Points(Vec<[f64; 2]>),
+    /// N of the scene's own samples, all of them (headless: the whole run,
+    /// of which the trail shows the part up to now). No copy is kept.
+    SamplesN,
+}
+
+/// The points of a [`PredictedPath`] ([`SceneInput::predicted_points`]).
+#[derive(Clone, Debug)]
+pub enum PredictedPoints<'a> {
+    /// From [`PredictedPath::Points`].
+    Points(std::slice::Iter<'a, [f64; 2]>),
+    /// From [`PredictedPath::SamplesN`].
+    SamplesN(std::slice::Iter<'a, TrailSample>),
+}
+
+impl Iterator for PredictedPoints<'_> {
+    type Item = [f64; 2];
+
+    fn next(&mut self) -> Option<[f64; 2]> {
+        match self {
+            PredictedPoints::Points(it) => it.next().copied(),
+            PredictedPoints::SamplesN(it) => it.next().map(|s| s.n),
+        }
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        match self {
+            PredictedPoints::Points(it) => it.size_hint(),
+            PredictedPoints::SamplesN(it) => it.size_hint(),
+        }
+    }
+}
+
+impl ExactSizeIterator for PredictedPoints<'_> {}
+
 /// Everything the renderer needs to know about one run.
 ///
 /// `samples` are expected uniform in time (the renderer indexes them, it never
@@ -95,7 +134,7 @@ pub struct SceneInput {
     /// The whole reference curve (drawn faint), world frame.
     pub reference_path: Vec<[f64; 2]>,
     /// Optional predicted path of N (drawn faint, dashed look), world frame.
-    pub predicted: Option<Vec<[f64; 2]>>,
+    pub predicted: Option<PredictedPath>,
     /// What the legend calls that path (`None`: "predicted path"). The app
     /// draws the continuous baseline there and says so.
     pub predicted_label: Option<String>,
@@ -116,6 +155,23 @@ pub struct SceneInput {
 }
 
 impl SceneInput {
+    /// The predicted path's points, if there is one.
+    ///
+    /// ```
+    /// use intertrack::render::{PredictedPath, SceneInput, TrailSample};
+    /// let mut scene = SceneInput::default();
+    /// scene.samples.push(TrailSample { n: [1.0, 2.0], ..Default::default() });
+    /// scene.predicted = Some(PredictedPath::SamplesN);
+    /// let points: Vec<[f64; 2]> = scene.predicted_points().unwrap().collect();
+    /// assert_eq!(points, [[1.0, 2.0]]);
+    /// ```
+    pub fn predicted_points(&self) -> Option<PredictedPoints<'_>> {
+        Some(match self.predicted.as_ref()? {
+            PredictedPath::Points(p) => PredictedPoints::Points(p.iter()),
+            PredictedPath::SamplesN => PredictedPoints::SamplesN(self.samples.iter()),
+        })
+    }
+
     /// Whether the error of `sample` is in the (closed) switching set. A
     /// sliding sample is on its boundary, hence in the set, even where
     /// rounding puts the sampled error a hair outside.
@@ -141,7 +197,7 @@ impl SceneInput {
             b.add(s.p);
         }
         self.reference_path.iter().for_each(|&q| b.add(q));
-        if let Some(pred) = &self.predicted {
+        if let Some(PredictedPath::Points(pred)) = &self.predicted {
             pred.iter().for_each(|&q| b.add(q));
         }
         b.finish(self.drawn_robot_width().max(1.0 / self.rho.max(1e-9)))

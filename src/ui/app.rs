@@ -19,7 +19,9 @@ use super::settings::Settings;
 use super::UiError;
 use crate::headless::scene_input;
 use crate::render::encode::{self, ApngWriter, FrameSink, GifWriter, SequenceWriter};
-use crate::render::{FrameState, HeatmapRenderer, Renderer, SceneInput, Theme, ViewLayout};
+use crate::render::{
+    FrameState, HeatmapRenderer, PredictedPath, Renderer, SceneInput, Theme, ViewLayout,
+};
 use crate::scenario::Scenario;
 
 /// Colour format of the scene texture egui samples.
@@ -869,7 +871,7 @@ fn scene_for_upload(model: &Model) -> Option<SceneInput> {
     scene.predicted = model
         .baseline
         .as_ref()
-        .map(|b| b.samples.iter().map(|s| s.n.to_array()).collect());
+        .map(|b| PredictedPath::Points(b.samples.iter().map(|s| s.n.to_array()).collect()));
     scene.predicted_label = Some("N, continuous baseline (ghost)".into());
     if let Some(band) = model
         .robot

@@ -176,7 +176,9 @@ impl Renderer {
     /// in headless rendering): LOD levels finer than those scales need are
     /// then not kept, which for a long run is most of a trail's memory. The
     /// pictures are unchanged at these scales; finer ones draw raw samples.
-    /// The app leaves it unset (it zooms).
+    /// Scenes set then are taken as complete: the cells that retrace removal
+    /// looks segments up in are freed after the upload (samples appended
+    /// later are simplified without it). The app leaves it unset (it zooms).
     pub fn set_finest_scale(&mut self, world_mpp: f64, phase_mpp: f64) {
         self.finest_scale = Some([world_mpp, phase_mpp]);
     }

@@ -106,22 +106,30 @@ impl Renderer {
             release_staging(device, queue, scene.samples.len());
         }
         // Whole paths, with their arc length per point (dashes).
-        let path = |pts: &[[f64; 2]]| {
+        let path = |pts: &mut dyn ExactSizeIterator<Item = [f64; 2]>| {
+            let len = pts.len();
             let mut arc = 0.0f64;
-            let points = pts.iter().enumerate().map(|(j, &q)| {
-                if j > 0 {
-                    let p = pts[j - 1];
+            let mut previous: Option<[f64; 2]> = None;
+            let points = pts.map(|q| {
+                if let Some(p) = previous {
                     arc += (q[0] - p[0]).hypot(q[1] - p[1]);
                 }
+                previous = Some(q);
                 LinePoint {
                     arc_bits: (arc as f32).to_bits(),
                     ..LinePoint::new(rel(q), 0)
                 }
             });
-            GpuTrail::new(device, queue, lod(world_extent, 0), pts.len(), points)
+            GpuTrail::new(device, queue, lod(world_extent, 0), len, points)
         };
-        trails.push(Some(path(&scene.reference_path)));
-        trails.push(scene.predicted.as_deref().map(path));
+        trails.push(Some(path(&mut scene.reference_path.iter().copied())));
+        trails.push(scene.predicted_points().map(|mut p| path(&mut p)));
+        if finest.is_some() {
+            // A fixed camera's scene is complete: retrace lookups are done.
+            for gpu in trails.iter_mut().flatten() {
+                gpu.lod.forget_retrace_cells();
+            }
+        }
         release_staging(device, queue, scene.samples.len());
         let mut rests = RestMarkers {
             points: Vec::new(),
