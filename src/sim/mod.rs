@@ -5,7 +5,7 @@
 //! (scenario I/O, renderer, UI, CLI) depend on it, never the other way round.
 //!
 //! - [`model`]: unicycle (2.1), point N, errors (2.4), laws (3.1)–(3.2).
-//! - [`reference`]: reference trajectories with exact derivatives and v_max.
+//! - [`reference`](mod@reference): reference trajectories with exact derivatives and v_max.
 //! - [`robot`]: actuator limits and gains, disturbance, digital controller.
 //! - [`schedule`]: periodic, listed and random widths Δ_k.
 //! - [`solver`]: Dormand–Prince 5(4) steps with dense output.

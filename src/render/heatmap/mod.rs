@@ -11,7 +11,7 @@
 //!
 //! # How it draws
 //! Everything is one egui pass rendered by egui-wgpu (the scene overlay's
-//! machinery, [`Overlay::paint`](super::overlay)): the cells are one mesh
+//! machinery, `Overlay::paint`): the cells are one mesh
 //! with a flat colour per cell quad (viridis, [`colormap::viridis`]), curves
 //! and the marker are egui's feathered strokes (anti-aliased; dashes
 //! with `Shape::dashed_line`) as a light line on a dark halo so they show on
@@ -61,7 +61,7 @@ pub struct HeatmapInput {
 /// scale (geometric midpoints on log axes), the end cells symmetric.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeatAxis {
-    /// Name and unit, e.g. "period T [s]".
+    /// Name and unit, e.g. "period T \[s\]".
     pub label: String,
     /// First cell centre.
     pub lo: f64,
@@ -88,7 +88,7 @@ pub enum HeatValue {
 /// The colour scale: viridis from `lo` (dark) to `hi` (bright).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ColorScale {
-    /// Name and unit, e.g. "settling time [s]".
+    /// Name and unit, e.g. "settling time \[s\]".
     pub label: String,
     /// Value at the dark end.
     pub lo: f64,
