@@ -414,3 +414,63 @@ fn extra_paths_are_drawn_up_to_the_current_sample() {
         "drawn up to the current sample: {partial} vs {whole}"
     );
 }
+
+/// The views' backgrounds (clear, grid, reference, predicted path) are
+/// copied from a layer while they repeat. Every frame must be the same
+/// bytes as drawing everything, whether the frame draws directly (first
+/// frame after a change), builds the layer (the change repeats) or reuses
+/// it, through moving robots, a camera pan, a theme and a grid switch.
+#[test]
+fn background_layer_gives_the_same_bytes_as_drawing_everything() {
+    let scene = demo_scene(&DemoParams::default());
+    let n = scene.samples.len();
+    // 1× MSAA: a multisampled target is resolved, never copied into, so
+    // the layer is for single-sampled targets only (CPU rasterizers).
+    let one_sample = |scene| OffscreenRenderer::with_samples(scene, 320, 180, 1).expect("renderer");
+    let mut layered = one_sample(&scene);
+    let mut direct = one_sample(&scene);
+    direct.renderer.set_background_layer(false);
+    let base = FrameState::fit(&scene, [320, 180], ViewLayout::Both, 0);
+    let mut panned = base.clone();
+    panned.world_camera.pan_px([17.0, -9.0]);
+    let mut dark = base.clone();
+    dark.theme = Theme::dark();
+    let mut no_grid = base.clone();
+    no_grid.show_grid = false;
+    // (frame, sample, whether the layer is reused): built on the second
+    // frame with the same background, reused from the third on.
+    let steps = [
+        (&base, 0, false),
+        (&base, n / 4, false),
+        (&base, n / 2, true),
+        (&base, n - 1, true),
+        (&panned, n - 1, false),
+        (&panned, n / 3, false),
+        (&panned, n / 2, true),
+        (&dark, n / 2, false),
+        (&dark, n / 2, false),
+        (&dark, n / 2, true),
+        (&no_grid, n / 2, false),
+        (&no_grid, n / 2, false),
+        (&no_grid, n / 5, true),
+        (&base, n / 5, false),
+    ];
+    for (i, (frame, sample, reused)) in steps.into_iter().enumerate() {
+        let mut frame = frame.clone();
+        frame.sample = sample;
+        let a = layered.render(&frame).expect("render");
+        assert_eq!(layered.renderer.background_reused(), reused, "step {i}");
+        let b = direct.render(&frame).expect("render");
+        assert!(!direct.renderer.background_reused());
+        assert!(
+            a.pixels == b.pixels,
+            "step {i}: the layer changed the picture"
+        );
+    }
+    if let Some(mut msaa) = offscreen(&scene, 320, 180).filter(|o| o.renderer.sample_count() > 1) {
+        for _ in 0..3 {
+            msaa.render(&base).expect("render");
+            assert!(!msaa.renderer.background_reused());
+        }
+    }
+}

@@ -33,7 +33,10 @@ impl ColorTarget {
                 "texture size {w}x{h} outside 1..={max}"
             )));
         }
-        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC;
+        // COPY_DST: the scene renderer copies its views' backgrounds in.
+        let mut usage = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::COPY_SRC
+            | wgpu::TextureUsages::COPY_DST;
         if sampled {
             usage |= wgpu::TextureUsages::TEXTURE_BINDING;
         }

@@ -1,5 +1,6 @@
 //! The per-frame draw list (CPU only): what each view draws, in order.
 
+use super::background::BackgroundKey;
 use super::*;
 
 impl Renderer {
@@ -41,6 +42,7 @@ impl Renderer {
                 scale: frame.scale,
                 theme,
                 palette: theme.modes.map(|c| color_in(c, srgb)),
+                background: false,
             };
             for (view, rect) in self.rects.iter().enumerate() {
                 match rect.kind {
@@ -72,6 +74,15 @@ impl Renderer {
             }
         }
         self.last_instances = instances;
+        self.background.prepare(BackgroundKey::new(
+            &self.draws,
+            &self.uniforms,
+            &scratch,
+            &self.rects,
+            self.clear,
+            self.size_px,
+            self.generation,
+        ));
         self.scratch
             .sync(device, queue, bytemuck::cast_slice(&scratch), true);
         if !self.uniforms.is_empty() {
@@ -101,6 +112,8 @@ pub(super) struct DrawBuilder<'a> {
     pub(super) scale: f32,
     pub(super) theme: &'a Theme,
     pub(super) palette: [[f32; 4]; 4],
+    /// Draws pushed now belong to their view's background.
+    pub(super) background: bool,
 }
 
 /// Line widths in points.
@@ -159,6 +172,7 @@ impl DrawBuilder<'_> {
             first,
             count,
             target,
+            background: self.background,
         });
         true
     }
@@ -321,6 +335,8 @@ impl DrawBuilder<'_> {
         let theme = self.theme;
         let cam = &frame.world_camera;
         let clip_from_world = cam.clip_from_world_relative(scene.origin, rect.size());
+        // Background: nothing up to the predicted path depends on the sample.
+        self.background = true;
         if frame.show_grid {
             self.grid(view, rect, cam, scene.origin, clip_from_world);
         }
@@ -332,6 +348,7 @@ impl DrawBuilder<'_> {
             u.dash = [8.0 * self.scale, (1.0 / mpp) as f32, 0.6, 0.0];
             self.trail(view, scene, Trail::Predicted, usize::MAX, mpp, u);
         }
+        self.background = false;
         let samples = &scene.input.samples;
         let Some(upto) = samples
             .len()
@@ -494,9 +511,11 @@ impl DrawBuilder<'_> {
         let theme = self.theme;
         let cam = &frame.phase_camera;
         let clip_from_error = cam.clip_from_world_relative(DVec2::ZERO, rect.size());
+        self.background = true;
         if frame.show_grid {
             self.grid(view, rect, cam, DVec2::ZERO, clip_from_error);
         }
+        self.background = false;
         let samples = &scene.input.samples;
         let upto = samples
             .len()

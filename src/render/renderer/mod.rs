@@ -7,6 +7,7 @@
 //! `draw_list` builds the CPU-only list of draws for a frame and `passes`
 //! records it into render passes.
 
+mod background;
 mod draw_list;
 mod meshes;
 mod passes;
@@ -27,6 +28,7 @@ use super::overlay::Overlay;
 use super::scene::{Mode, SceneInput, SwitchSet, TrailSample};
 use super::theme::{Rgba, Theme};
 
+use background::Background;
 use draw_list::DrawBuilder;
 use meshes::{StaticBuffers, StaticMesh, CIRCLE_SEGMENTS};
 use scene_buffers::{source_buffer, GpuScene};
@@ -101,6 +103,9 @@ struct DrawCmd {
     count: u32,
     /// `Some(slot)`: drawn into that trail cache before the frame's pass.
     target: Option<usize>,
+    /// Part of its view's background (drawn before anything that depends
+    /// on the current sample): kept in [`Background`] while it repeats.
+    background: bool,
 }
 
 /// Renders a [`SceneInput`] into any colour target (window surface or offscreen texture).
@@ -126,6 +131,9 @@ pub struct Renderer {
     /// One per world trail (M, N, P).
     caches: Vec<TrailCache>,
     cache_enabled: bool,
+    /// The views' backgrounds (clear, grid, reference, predicted path),
+    /// copied instead of drawn while they stay the same.
+    background: Background,
     /// The finest scales frames will be drawn at (world, phase; metres per
     /// px), when known: LOD levels finer than they need are not kept.
     finest_scale: Option<[f64; 2]>,
@@ -195,6 +203,15 @@ impl Renderer {
         }
     }
 
+    /// Turns the background layer on (the default) or off. With it, each
+    /// view's background (clear, grid, reference, predicted path) is kept
+    /// in a texture while it stays the same and copied into the target
+    /// instead of drawn (where the target allows copies and MSAA is off);
+    /// off, every frame draws it. The pictures are identical, byte for byte.
+    pub fn set_background_layer(&mut self, enabled: bool) {
+        self.background.set_enabled(enabled);
+    }
+
     /// The scene as last set (plus appended samples), if any.
     pub fn scene(&self) -> Option<&SceneInput> {
         self.scene.as_ref().map(|s| &s.input)
@@ -203,6 +220,14 @@ impl Renderer {
     /// Number of draw calls in the prepared frame (the scene pass, not egui).
     pub fn draw_calls(&self) -> usize {
         self.draws.iter().filter(|d| d.count > 0).count()
+    }
+
+    /// Whether the prepared frame copies the views' backgrounds (clear,
+    /// grid, reference, predicted path) from the layer kept by an earlier
+    /// frame instead of drawing them. False for a frame that (re)draws
+    /// the layer, and always without a target that allows copies into it.
+    pub fn background_reused(&self) -> bool {
+        self.background.reused()
     }
 
     /// Frees egui textures released by the last frame. [`Renderer::render`] calls

@@ -1,5 +1,6 @@
 //! Render passes: trail caches first, then the scene and the overlay.
 
+use super::background::BackgroundUse;
 use super::*;
 
 impl Renderer {
@@ -100,83 +101,35 @@ impl Renderer {
             drop(pass);
             cache.holds = cache.pending.take();
         }
+        // The views' backgrounds: copied from the layer, (re)drawn into it
+        // first when it is stale, or drawn in the scene pass below.
+        let background = self.background.plan(
+            device,
+            target.texture(),
+            self.target_format,
+            self.sample_count,
+        );
+        if background == BackgroundUse::Build {
+            if let Some(layer) = self.background.view().cloned() {
+                let clear = wgpu::LoadOp::Clear(self.clear);
+                let mut pass = begin_pass(encoder, "intertrack background", &layer, None, clear);
+                self.record(&mut pass, device, frame, |cmd| cmd.background);
+            }
+        }
+        if background != BackgroundUse::Direct {
+            self.background.copy_to(encoder, target.texture());
+        }
         let (view, resolve_target) = match &self.msaa {
             Some((_, msaa_view, _)) => (msaa_view, Some(target)),
             None => (target, None),
         };
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("intertrack scene"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(self.clear),
-                        store: if resolve_target.is_some() {
-                            wgpu::StoreOp::Discard
-                        } else {
-                            wgpu::StoreOp::Store
-                        },
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime();
-        if let Some(scene) = &self.scene {
-            pass.set_bind_group(0, &self.uniform_bind_group, &[0]);
-            for cmd in &self.draws {
-                if cmd.count == 0 || cmd.target.is_some() {
-                    continue;
-                }
-                let rect = self.rects[cmd.view];
-                pass.set_viewport(
-                    rect.x as f32,
-                    rect.y as f32,
-                    rect.w as f32,
-                    rect.h as f32,
-                    0.0,
-                    1.0,
-                );
-                pass.set_scissor_rect(rect.x, rect.y, rect.w, rect.h);
-                if let Source::Cache(slot) = cmd.source {
-                    let Some((.., group, _)) =
-                        self.caches.get(slot).and_then(|c| c.texture.as_ref())
-                    else {
-                        continue;
-                    };
-                    pass.set_pipeline(&self.composite_pipeline);
-                    pass.set_bind_group(0, group, &[]);
-                    pass.draw(0..3, 0..1);
-                    continue;
-                }
-                let offset = (u64::from(cmd.uniform) * UNIFORM_SLOT) as u32;
-                pass.set_bind_group(0, &self.uniform_bind_group, &[offset]);
-                let Some(buffer) = source_buffer(scene, &self.statics, &self.scratch, cmd.source)
-                else {
-                    continue;
-                };
-                if cmd.fill {
-                    pass.set_pipeline(&self.fill_pipeline);
-                    pass.set_vertex_buffer(0, buffer.slice(..));
-                    pass.draw(cmd.first..cmd.first + cmd.count, 0..1);
-                } else {
-                    draw_lines(
-                        &mut pass,
-                        &self.line_pipeline,
-                        cmd,
-                        buffer,
-                        self.points_layout.as_ref(),
-                        &mut self.points_bind_groups,
-                        device,
-                        frame,
-                    );
-                }
-            }
-        }
+        let load = match background {
+            BackgroundUse::Direct => wgpu::LoadOp::Clear(self.clear),
+            BackgroundUse::Build | BackgroundUse::Reuse => wgpu::LoadOp::Load,
+        };
+        let mut pass = begin_pass(encoder, "intertrack scene", view, resolve_target, load);
+        let direct = background == BackgroundUse::Direct;
+        self.record(&mut pass, device, frame, |cmd| direct || !cmd.background);
         // Buffers not drawn from this frame (e.g. replaced when they grew).
         self.points_bind_groups
             .retain(|_, (_, used)| *used == frame);
@@ -192,6 +145,68 @@ impl Renderer {
         self.overlay.render(&mut pass);
         drop(pass);
         extra
+    }
+
+    /// Records the scene pass's draws (not those into trail caches) that
+    /// `pick` selects into `pass`, in order, each in its view.
+    fn record(
+        &mut self,
+        pass: &mut wgpu::RenderPass<'static>,
+        device: &wgpu::Device,
+        frame: u64,
+        pick: impl Fn(&DrawCmd) -> bool,
+    ) {
+        let Some(scene) = &self.scene else {
+            return;
+        };
+        pass.set_bind_group(0, &self.uniform_bind_group, &[0]);
+        for cmd in &self.draws {
+            if cmd.count == 0 || cmd.target.is_some() || !pick(cmd) {
+                continue;
+            }
+            let rect = self.rects[cmd.view];
+            pass.set_viewport(
+                rect.x as f32,
+                rect.y as f32,
+                rect.w as f32,
+                rect.h as f32,
+                0.0,
+                1.0,
+            );
+            pass.set_scissor_rect(rect.x, rect.y, rect.w, rect.h);
+            if let Source::Cache(slot) = cmd.source {
+                let Some((.., group, _)) = self.caches.get(slot).and_then(|c| c.texture.as_ref())
+                else {
+                    continue;
+                };
+                pass.set_pipeline(&self.composite_pipeline);
+                pass.set_bind_group(0, group, &[]);
+                pass.draw(0..3, 0..1);
+                continue;
+            }
+            let offset = (u64::from(cmd.uniform) * UNIFORM_SLOT) as u32;
+            pass.set_bind_group(0, &self.uniform_bind_group, &[offset]);
+            let Some(buffer) = source_buffer(scene, &self.statics, &self.scratch, cmd.source)
+            else {
+                continue;
+            };
+            if cmd.fill {
+                pass.set_pipeline(&self.fill_pipeline);
+                pass.set_vertex_buffer(0, buffer.slice(..));
+                pass.draw(cmd.first..cmd.first + cmd.count, 0..1);
+            } else {
+                draw_lines(
+                    pass,
+                    &self.line_pipeline,
+                    cmd,
+                    buffer,
+                    self.points_layout.as_ref(),
+                    &mut self.points_bind_groups,
+                    device,
+                    frame,
+                );
+            }
+        }
     }
 
     /// Records and submits the prepared frame, drawing into `target`.
@@ -315,4 +330,37 @@ mod tests {
             [(1, n + 1), (n + 1, 2 * n + 1), (2 * n + 1, 2 * n + 3)]
         );
     }
+}
+
+/// A render pass of one colour attachment (`resolve_target`: the MSAA
+/// resolve), stored unless it is resolved.
+fn begin_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    resolve_target: Option<&wgpu::TextureView>,
+    load: wgpu::LoadOp<wgpu::Color>,
+) -> wgpu::RenderPass<'static> {
+    encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load,
+                    store: if resolve_target.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime()
 }

@@ -267,6 +267,7 @@ impl Renderer {
             composite_layout,
             caches: (0..3).map(|_| TrailCache::default()).collect(),
             cache_enabled: true,
+            background: Background::default(),
             finest_scale: None,
             generation: 0,
             fill_pipeline,
