@@ -664,3 +664,169 @@ fn an_idle_schedule_says_why_and_one_click_makes_it_act() {
     h.run_steps(2);
     assert!(!h.state().schedule_never_acts());
 }
+
+/// The window redraws only what changed (`ui::damage` finds it,
+/// `ui::canvas` redraws it). Frame after frame of the real panels — Δ
+/// edited, time advancing, the scene texture redrawn or not, a resize — the
+/// canvas must hold exactly the bytes of drawing the whole window.
+#[test]
+fn redrawing_only_the_damage_gives_the_whole_window() {
+    use intertrack::ui::canvas::Canvas;
+    use intertrack::ui::capture::{read_texture_rgba, ColorTarget};
+    use intertrack::ui::damage::Damage;
+    use intertrack::ui::panels::AtlasImage;
+
+    let gpu = intertrack::render::Headless::new()
+        .expect("these tests need a GPU adapter, never skipped (CI installs one)");
+    let (device, queue) = (&gpu.device, &gpu.queue);
+    let format = wgpu::TextureFormat::Rgba8UnormSrgb;
+    let mut egui_renderer =
+        egui_wgpu::Renderer::new(device, format, egui_wgpu::RendererOptions::default());
+    let scene = ColorTarget::new(device, format, [300, 200], true).expect("scene target");
+    let scene_id =
+        egui_renderer.register_native_texture(device, &scene.egui_view, wgpu::FilterMode::Linear);
+    let clear = wgpu::Color {
+        r: 0.9,
+        g: 0.9,
+        b: 0.9,
+        a: 1.0,
+    };
+    let ctx = egui::Context::default();
+    let mut model = intermittent();
+    let mut canvas: Option<Canvas> = None;
+    let mut partial = 0;
+    let mut unchanged = 0;
+    for step in 0..14 {
+        let size = if (10..12).contains(&step) {
+            [1000, 700]
+        } else {
+            [1280, 800]
+        };
+        match step {
+            3 | 4 => model.edit(|q| {
+                if let Schedule::Periodic { period, width } = &mut q.schedule {
+                    *width = *period * if step == 3 { 0.3 } else { 0.6 };
+                }
+            }),
+            6 | 7 | 12 => model.clock.seek(model.clock.t + 0.5),
+            _ => {}
+        }
+        let mut encoder = device.create_command_encoder(&Default::default());
+        // The scene texture gets new content on some frames.
+        let scene_changed = [0, 5, 8, 12].contains(&step);
+        if scene_changed {
+            let grey = 0.1 * f64::from(step % 7);
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: None,
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &scene.view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: grey,
+                            g: 0.5,
+                            b: 1.0 - grey,
+                            a: 1.0,
+                        }),
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            drop(pass);
+        }
+        let input = egui::RawInput {
+            screen_rect: Some(egui::Rect::from_min_size(
+                Pos2::ZERO,
+                Vec2::new(size[0] as f32, size[1] as f32),
+            )),
+            ..Default::default()
+        };
+        let mut out = ctx.run_ui(input, |ui| {
+            let scene = SceneImage {
+                texture: Some(scene_id),
+                size_px: [300, 200],
+            };
+            let atlas = AtlasImage {
+                texture: None,
+                size_px: [1, 1],
+            };
+            let _ = panels::show_with_atlas(ui, &mut model, scene, atlas);
+        });
+        let mut deltas = std::mem::take(&mut out.textures_delta);
+        let redraw_all = !deltas.set.is_empty();
+        for (id, list) in deltas.set.drain() {
+            for delta in list {
+                egui_renderer.update_texture(device, queue, id, &delta);
+            }
+        }
+        let canvas = match canvas.as_mut().filter(|c| c.fits(size, format, clear)) {
+            Some(c) => c,
+            None => canvas.insert(Canvas::new(device, format, size, clear)),
+        };
+        let ppp = out.pixels_per_point;
+        let damage = canvas.tracker.update(
+            &out.shapes,
+            size,
+            ppp,
+            |id| scene_changed && id == scene_id,
+            redraw_all,
+        );
+        match &damage {
+            Damage::Rects(r) if r.is_empty() => unchanged += 1,
+            Damage::Rects(_) => partial += 1,
+            Damage::Full => {}
+        }
+        let mut jobs = ctx.tessellate(out.shapes, ppp);
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: size,
+            pixels_per_point: ppp,
+        };
+        let extra = egui_renderer.update_buffers(device, queue, &mut encoder, &jobs, &screen);
+        let shown = ColorTarget::new(device, format, size, false).expect("target");
+        let whole = ColorTarget::new(device, format, size, false).expect("target");
+        canvas.paint(&mut encoder, &egui_renderer, &mut jobs, &screen, &damage);
+        canvas.copy_to(&mut encoder, &shown.texture);
+        {
+            let mut pass = encoder
+                .begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: None,
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &whole.view,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: wgpu::Operations {
+                            load: wgpu::LoadOp::Clear(clear),
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })],
+                    depth_stencil_attachment: None,
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                })
+                .forget_lifetime();
+            egui_renderer.render(&mut pass, &jobs, &screen);
+        }
+        queue.submit(extra.into_iter().chain([encoder.finish()]));
+        let a = read_texture_rgba(device, queue, &shown).expect("read");
+        let b = read_texture_rgba(device, queue, &whole).expect("read");
+        let differ = a
+            .pixels
+            .chunks_exact(4)
+            .zip(b.pixels.chunks_exact(4))
+            .filter(|(p, q)| p != q)
+            .count();
+        assert_eq!(differ, 0, "step {step} ({damage:?}): pixels differ");
+        for id in deltas.free.drain() {
+            egui_renderer.free_texture(&id);
+        }
+    }
+    // The frames above must have taken the partial paths, not only Full.
+    assert!(partial >= 4, "{partial} partial frames");
+    assert!(unchanged >= 1, "{unchanged} unchanged frames");
+}

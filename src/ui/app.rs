@@ -12,7 +12,9 @@ use winit::event::WindowEvent;
 use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
 use winit::window::{Window, WindowId};
 
+use super::canvas::Canvas;
 use super::capture::{read_texture_rgba, ColorTarget};
+use super::damage::Damage;
 use super::model::{Model, RecordingStatus};
 use super::panels::{self, Action, AtlasImage, SceneImage};
 use super::settings::Settings;
@@ -83,6 +85,8 @@ struct StageTimer {
     on: bool,
     last: Instant,
     stages: Vec<(&'static str, f64)>,
+    /// What egui redrew: "full", or the damaged pixels.
+    redrawn: String,
 }
 
 impl StageTimer {
@@ -91,6 +95,7 @@ impl StageTimer {
             on,
             last: Instant::now(),
             stages: Vec::new(),
+            redrawn: String::new(),
         }
     }
 
@@ -110,7 +115,11 @@ impl StageTimer {
                 .iter()
                 .map(|(n, ms)| format!("{n} {ms:.1}"))
                 .collect();
-            eprintln!("frame ms: {}", parts.join(", "));
+            eprintln!(
+                "frame ms: {}; egui redrew {}",
+                parts.join(", "),
+                self.redrawn
+            );
         }
     }
 }
@@ -141,6 +150,14 @@ struct Gpu {
     atlas_drawn: Option<(u64, [u32; 2], bool)>,
     /// The surface must be configured again before the next frame.
     needs_configure: bool,
+    /// The frame the scene target shows (`None`: it must be drawn again).
+    scene_drawn: Option<FrameState>,
+    /// egui is drawn into this and copied to the surface, redrawing only
+    /// what changed (`None` until the first frame, and always where the
+    /// surface cannot be copied into: then egui draws the whole surface).
+    canvas: Option<Canvas>,
+    /// The surface allows copies into it (`COPY_DST`).
+    surface_copyable: bool,
 }
 
 struct SceneTarget {
@@ -290,8 +307,14 @@ impl App {
         let format = egui_wgpu::preferred_framebuffer_format(&caps.formats)
             .map_err(|e| UiError::Gpu(format!("no usable surface format: {e}")))?;
         let inner = window.inner_size();
+        // COPY_DST: egui's canvas is copied in (see `ui::canvas`).
+        let surface_copyable = caps.usages.contains(wgpu::TextureUsages::COPY_DST);
         let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            usage: if surface_copyable {
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST
+            } else {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+            },
             format,
             width: inner.width.max(1),
             height: inner.height.max(1),
@@ -359,6 +382,9 @@ impl App {
             atlas_target: None,
             atlas_drawn: None,
             needs_configure: false,
+            scene_drawn: None,
+            canvas: None,
+            surface_copyable,
         })
     }
 
@@ -445,6 +471,8 @@ impl App {
         // Apply texture uploads now and remember what to free after painting,
         // so that no early return drops unapplied deltas.
         let mut deltas = std::mem::take(&mut full_output.textures_delta);
+        // A texture egui manages changed (new glyphs): redraw everything.
+        let mut redraw_all = !deltas.set.is_empty();
         for (id, list) in deltas.set.drain() {
             for delta in list {
                 gpu.egui_renderer
@@ -544,6 +572,7 @@ impl App {
                     gpu.scene_target = Some(SceneTarget { target, egui_id });
                 }
             }
+            gpu.scene_drawn = None;
         }
         let uploaded_now = (self.model.revision, self.model.robot.generation);
         if uploaded_now != (self.uploaded_revision, self.uploaded_band) {
@@ -554,6 +583,7 @@ impl App {
                 gpu.scene_renderer
                     .set_scene(&gpu.device, &gpu.queue, &scene);
             }
+            gpu.scene_drawn = None;
             let upload_ms = started.elapsed().as_secs_f64() * 1e3;
             if self.timing_log {
                 let t = self.model.timing;
@@ -586,22 +616,49 @@ impl App {
             });
         let mut extra = Vec::new();
         stages.mark("ui");
+        // Textures whose content this frame changes (egui must show them again).
+        let mut changed_textures = Vec::new();
+        // The scene is drawn again only when its frame or its run changed:
+        // the same inputs draw the same pixels.
         if let Some(st) = gpu.scene_target.as_ref() {
-            gpu.scene_renderer.prepare(&gpu.device, &gpu.queue, &frame);
-            extra =
-                gpu.scene_renderer
-                    .encode(&gpu.device, &gpu.queue, &mut encoder, &st.target.view);
+            if gpu.scene_drawn.as_ref() != Some(&frame) {
+                gpu.scene_renderer.prepare(&gpu.device, &gpu.queue, &frame);
+                extra = gpu.scene_renderer.encode(
+                    &gpu.device,
+                    &gpu.queue,
+                    &mut encoder,
+                    &st.target.view,
+                );
+                gpu.scene_drawn = Some(frame.clone());
+                changed_textures.push(st.egui_id);
+            }
         }
 
         stages.mark("scene");
         if let Some(want) = ui_out.atlas_size_px {
             let want = [want[0].clamp(16, 8192), want[1].clamp(16, 8192)];
-            extra.extend(draw_atlas(gpu, &self.model, want, ppp, &mut encoder)?);
+            let (buffers, drawn) = draw_atlas(gpu, &self.model, want, ppp, &mut encoder)?;
+            extra.extend(buffers);
+            if let (true, Some(at)) = (drawn, &gpu.atlas_target) {
+                changed_textures.push(at.egui_id);
+            }
             stages.mark("atlas");
         }
 
+        // What changed in the window since the last frame it showed.
+        let size_px = [gpu.config.width, gpu.config.height];
+        let damage = gpu.canvas.as_mut().map(|canvas| {
+            canvas.tracker.update(
+                &full_output.shapes,
+                size_px,
+                full_output.pixels_per_point,
+                |id| changed_textures.contains(&id),
+                std::mem::take(&mut redraw_all),
+            )
+        });
+
         // egui.
-        let paint_jobs = self
+        let mut paint_jobs = self
             .egui_ctx
             .tessellate(full_output.shapes, full_output.pixels_per_point);
         let screen = egui_wgpu::ScreenDescriptor {
@@ -662,29 +719,50 @@ impl App {
                 a: 1.0,
             }
         };
-        for view in surface_view
-            .iter()
-            .chain(shot_target.as_ref().map(|t| &t.view))
-        {
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("egui"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(clear),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
-            gpu.egui_renderer.render(&mut pass, &paint_jobs, &screen);
+        let canvas_fits = gpu
+            .canvas
+            .as_ref()
+            .is_some_and(|c| c.fits(size_px, gpu.config.format, clear));
+        match (&surface_texture, gpu.surface_copyable) {
+            (Some(surface), true) if canvas_fits => {
+                // egui into the canvas, only where something changed; the
+                // canvas into the surface (and the screenshot).
+                let canvas = gpu.canvas.as_mut().expect("fits");
+                let damage = damage.unwrap_or(Damage::Full);
+                stages.redrawn = match &damage {
+                    Damage::Full => "the whole window".into(),
+                    Damage::Rects(r) => {
+                        let px: u32 = r.iter().map(|r| (r[2] - r[0]) * (r[3] - r[1])).sum();
+                        format!("{px} px in {} rects", r.len())
+                    }
+                };
+                canvas.paint(
+                    &mut encoder,
+                    &gpu.egui_renderer,
+                    &mut paint_jobs,
+                    &screen,
+                    &damage,
+                );
+                canvas.copy_to(&mut encoder, &surface.texture);
+                if let Some(shot) = &shot_target {
+                    canvas.copy_to(&mut encoder, &shot.texture);
+                }
+            }
+            _ => {
+                for view in surface_view
+                    .iter()
+                    .chain(shot_target.as_ref().map(|t| &t.view))
+                {
+                    stages.redrawn = "the whole window (no canvas)".into();
+                    let mut pass = egui_pass(&mut encoder, view, clear);
+                    gpu.egui_renderer.render(&mut pass, &paint_jobs, &screen);
+                }
+                // The next frame draws the whole canvas (made now at this
+                // size, when the surface can be copied into).
+                gpu.canvas = gpu
+                    .surface_copyable
+                    .then(|| Canvas::new(&gpu.device, gpu.config.format, size_px, clear));
+            }
         }
         stages.mark("acquire");
         gpu.queue
@@ -1062,7 +1140,7 @@ fn draw_atlas(
     size: [u32; 2],
     ppp: f32,
     encoder: &mut wgpu::CommandEncoder,
-) -> Result<Vec<wgpu::CommandBuffer>, UiError> {
+) -> Result<(Vec<wgpu::CommandBuffer>, bool), UiError> {
     let format = gpu.scene_renderer.target_format();
     if gpu
         .atlas_target
@@ -1093,10 +1171,11 @@ fn draw_atlas(
     }
     let key = (model.atlas.revision, size, model.view.dark);
     let (Some(input), Some(target)) = (model.atlas.input(), gpu.atlas_target.as_ref()) else {
-        return Ok(Vec::new());
+        // A new target shows nothing yet (egui must show it again).
+        return Ok((Vec::new(), gpu.atlas_drawn.is_none()));
     };
     if gpu.atlas_drawn == Some(key) {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), false));
     }
     let renderer = gpu
         .heatmap_renderer
@@ -1105,7 +1184,36 @@ fn draw_atlas(
         .prepare(&gpu.device, &gpu.queue, input, size, ppp, model.view.dark)
         .map_err(|e| UiError::Gpu(format!("atlas heatmap: {e}")))?;
     gpu.atlas_drawn = Some(key);
-    Ok(renderer.encode(&gpu.device, &gpu.queue, encoder, &target.target.view))
+    Ok((
+        renderer.encode(&gpu.device, &gpu.queue, encoder, &target.target.view),
+        true,
+    ))
+}
+
+/// egui's render pass into `view`, cleared to `clear`.
+fn egui_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    view: &wgpu::TextureView,
+    clear: wgpu::Color,
+) -> wgpu::RenderPass<'static> {
+    encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("egui"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(clear),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime()
 }
 
 #[cfg(test)]

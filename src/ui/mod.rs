@@ -10,13 +10,19 @@
 //! - [`atlas`]: the Atlas panel — a parameter sweep filled on background
 //!   threads, drawn by [`crate::render::HeatmapRenderer`] into a texture.
 //! - [`capture`]: offscreen targets and readback (screenshots, recordings).
+//! - [`canvas`]: the window's egui drawn into a texture that keeps its
+//!   pixels, copied to the surface; a frame redraws only what changed.
+//! - [`damage`]: which parts of the window changed since the last frame
+//!   (egui's shapes compared), so that only they are redrawn.
 //! - [`settings`]: what is remembered between runs.
 //! - [`robot`]: the real-robot state: repairs, presets, the ideal-robot
 //!   comparison and the Monte Carlo band (computed in the background).
 
 pub mod app;
 pub mod atlas;
+pub mod canvas;
 pub mod capture;
+pub mod damage;
 pub mod model;
 pub mod panels;
 pub mod robot;
