@@ -316,22 +316,6 @@ fn pieces(first: u64, last: u64) -> impl Iterator<Item = (u64, u64)> {
         .map(move |from| (from, (from + SEGMENTS_PER_DRAW).min(last)))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::{pieces, SEGMENTS_PER_DRAW};
-
-    #[test]
-    fn pieces_cover_the_range_in_order() {
-        let n = SEGMENTS_PER_DRAW;
-        assert_eq!(pieces(5, 5).count(), 0);
-        assert_eq!(pieces(5, 9).collect::<Vec<_>>(), [(5, 9)]);
-        assert_eq!(
-            pieces(1, 2 * n + 3).collect::<Vec<_>>(),
-            [(1, n + 1), (n + 1, 2 * n + 1), (2 * n + 1, 2 * n + 3)]
-        );
-    }
-}
-
 /// A render pass of one colour attachment (`resolve_target`: the MSAA
 /// resolve), stored unless it is resolved.
 fn begin_pass(
@@ -363,4 +347,20 @@ fn begin_pass(
             multiview_mask: None,
         })
         .forget_lifetime()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{pieces, SEGMENTS_PER_DRAW};
+
+    #[test]
+    fn pieces_cover_the_range_in_order() {
+        let n = SEGMENTS_PER_DRAW;
+        assert_eq!(pieces(5, 5).count(), 0);
+        assert_eq!(pieces(5, 9).collect::<Vec<_>>(), [(5, 9)]);
+        assert_eq!(
+            pieces(1, 2 * n + 3).collect::<Vec<_>>(),
+            [(1, n + 1), (n + 1, 2 * n + 1), (2 * n + 1, 2 * n + 3)]
+        );
+    }
 }
