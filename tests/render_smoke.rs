@@ -437,27 +437,42 @@ fn background_layer_gives_the_same_bytes_as_drawing_everything() {
     dark.theme = Theme::dark();
     let mut no_grid = base.clone();
     no_grid.show_grid = false;
-    // (frame, sample, whether the layer is reused): built on the second
-    // frame with the same background, reused from the third on.
+    // (frame variant, sample). A background is the variant and, through
+    // Ωρ's colour, whether the sample is inside: the layer is built on the
+    // second frame in a row with the same background, reused while it holds
+    // that one, and drawn directly otherwise.
     let steps = [
-        (&base, 0, false),
-        (&base, n / 4, false),
-        (&base, n / 2, true),
-        (&base, n - 1, true),
-        (&panned, n - 1, false),
-        (&panned, n / 3, false),
-        (&panned, n / 2, true),
-        (&dark, n / 2, false),
-        (&dark, n / 2, false),
-        (&dark, n / 2, true),
-        (&no_grid, n / 2, false),
-        (&no_grid, n / 2, false),
-        (&no_grid, n / 5, true),
-        (&base, n / 5, false),
+        (0, 0),
+        (0, n / 4),
+        (0, n / 2),
+        (0, n - 1),
+        (1, n - 1),
+        (1, n / 3),
+        (1, n / 2),
+        (1, n / 2),
+        (2, n / 2),
+        (2, n / 2),
+        (2, n / 2),
+        (3, n / 2),
+        (3, n / 2),
+        (3, n / 5),
+        (0, n / 5),
+        (0, n / 5),
+        (0, n / 5),
     ];
-    for (i, (frame, sample, reused)) in steps.into_iter().enumerate() {
-        let mut frame = frame.clone();
+    let variants = [&base, &panned, &dark, &no_grid];
+    let (mut held, mut last) = (None, None);
+    let mut reuses = 0;
+    for (i, (variant, sample)) in steps.into_iter().enumerate() {
+        let mut frame = variants[variant].clone();
         frame.sample = sample;
+        let key = Some((variant, scene.in_set(&scene.samples[sample])));
+        let reused = held == key;
+        if !reused && last == key {
+            held = key;
+        }
+        last = key;
+        reuses += usize::from(reused);
         let a = layered.render(&frame).expect("render");
         assert_eq!(layered.renderer.background_reused(), reused, "step {i}");
         let b = direct.render(&frame).expect("render");
@@ -467,6 +482,7 @@ fn background_layer_gives_the_same_bytes_as_drawing_everything() {
             "step {i}: the layer changed the picture"
         );
     }
+    assert!(reuses >= 4, "only {reuses} frames reused the layer");
     if let Some(mut msaa) = offscreen(&scene, 320, 180).filter(|o| o.renderer.sample_count() > 1) {
         for _ in 0..3 {
             msaa.render(&base).expect("render");

@@ -1,12 +1,14 @@
 //! The views' backgrounds, kept in a texture and copied instead of drawn.
 //!
 //! Each view starts with draws that do not depend on the current sample: the
-//! clear, the grid, and in the world view the reference and the predicted
-//! path (the draw list marks them `background`). With a fixed camera they
-//! are the same every frame, and on a CPU rasterizer they are the dearest
-//! part of it: a grid line 1 px wide and a view long is shaded in 4×4
-//! blocks along its whole length (lavapipe), so the grid alone cost about a
-//! quarter of a headless frame. While they repeat, the frame copies them
+//! clear, the grid, in the world view the reference and the predicted path,
+//! in the phase view Ωρ (whose colour says inside or not: it changes only
+//! at crossings). The draw list marks them `background`. With a fixed
+//! camera they are the same from frame to frame, and on a CPU rasterizer
+//! they are the dearest part of it: a grid line 1 px wide and a view long is
+//! shaded in 4×4 blocks along its whole length (lavapipe), so the grid alone
+//! cost about a quarter of a headless frame, and Ωρ's fill covers most of
+//! the phase view. While they repeat, the frame copies them
 //! from a texture that holds them (a copy is a memcpy, not rasterization)
 //! and draws only the rest over it. Views do not overlap and the overlay
 //! comes last, so drawing every view's background first gives the same

@@ -511,11 +511,13 @@ impl DrawBuilder<'_> {
         let theme = self.theme;
         let cam = &frame.phase_camera;
         let clip_from_error = cam.clip_from_world_relative(DVec2::ZERO, rect.size());
+        // Background: the grid and Ωρ, which depends on the sample only
+        // through its colour (inside or not), so the layer is kept between
+        // crossings.
         self.background = true;
         if frame.show_grid {
             self.grid(view, rect, cam, DVec2::ZERO, clip_from_error);
         }
-        self.background = false;
         let samples = &scene.input.samples;
         let upto = samples
             .len()
@@ -543,6 +545,7 @@ impl DrawBuilder<'_> {
         );
         self.line_mesh(view, rect, clip_from_set, other, theme.axis, 1.0);
         self.line_mesh(view, rect, clip_from_set, filled, set_color, width::SET);
+        self.background = false;
         let Some(upto) = upto else {
             return;
         };

@@ -103,8 +103,8 @@ struct DrawCmd {
     count: u32,
     /// `Some(slot)`: drawn into that trail cache before the frame's pass.
     target: Option<usize>,
-    /// Part of its view's background (drawn before anything that depends
-    /// on the current sample): kept in [`Background`] while it repeats.
+    /// Part of its view's background (drawn before anything else that
+    /// depends on the current sample): kept in [`Background`] while it repeats.
     background: bool,
 }
 
@@ -204,7 +204,8 @@ impl Renderer {
     }
 
     /// Turns the background layer on (the default) or off. With it, each
-    /// view's background (clear, grid, reference, predicted path) is kept
+    /// view's background (clear, grid, reference, predicted path; Ωρ in the
+    /// phase view) is kept
     /// in a texture while it stays the same and copied into the target
     /// instead of drawn (where the target allows copies and MSAA is off);
     /// off, every frame draws it. The pictures are identical, byte for byte.
@@ -222,8 +223,8 @@ impl Renderer {
         self.draws.iter().filter(|d| d.count > 0).count()
     }
 
-    /// Whether the prepared frame copies the views' backgrounds (clear,
-    /// grid, reference, predicted path) from the layer kept by an earlier
+    /// Whether the last encoded frame copied the views' backgrounds (clear,
+    /// grid, reference, predicted path; Ωρ in the phase view) from the layer kept by an earlier
     /// frame instead of drawing them. False for a frame that (re)draws
     /// the layer, and always without a target that allows copies into it.
     pub fn background_reused(&self) -> bool {
