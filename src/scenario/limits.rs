@@ -353,6 +353,82 @@ mod tests {
         assert_eq!(fmt_g(-2e-9), "-2e-9");
         assert_eq!(fmt_g(0.07), "0.07");
         assert_eq!(fmt_g(20.0), "20");
+        // The switch to exponents: at 1e5 and up, and below 1e-3.
+        assert_eq!(fmt_g(1e5), "1e5");
+        assert_eq!(fmt_g(99999.0), "99999");
+        assert_eq!(fmt_g(1e-3), "0.001");
+        assert_eq!(fmt_g(9.99e-4), "9.99e-4");
+        assert_eq!(fmt_g(0.0), "0");
+    }
+
+    /// Starting outside Ωρ, the estimate is the module's sum of time scales:
+    /// the inside decay over what is left of the horizon, the heading, the
+    /// far start, and per period outside one stiff on phase (k/λh steps) and
+    /// its two switching instants; the stiff on phases name their rate k/Δ.
+    #[test]
+    fn an_outside_start_costs_its_on_phases_and_switching_instants() {
+        use std::f64::consts::{SQRT_2, TAU};
+        let s = paper(&["t_end=2", "theta0=2", "k1=1e3", "x0=-5"]).unwrap();
+        let (k1, dk2, d, rho) = (1e3, 0.2 * 1.0, 0.2, 9.8);
+        let (period, width, v_max, t_end) = (0.1, 0.07, 0.1, 2.0);
+        let e0 = s.problem.initial_error().length();
+        // The slower mode (|d|k2) closes ln(ρ|ẽ(0)|/√2) in this many periods.
+        let periods = (rho * e0 / SQRT_2).ln() / dk2;
+        assert!(periods > 2.0 && periods < t_end / period, "{periods}");
+        let inside = k1 * (t_end - periods * period) / STEPS_PER_RATE_TIME;
+        let heading = v_max / d * t_end / STEPS_PER_RATE_TIME;
+        let far = e0 / d / TAU;
+        let on_phases = k1 / STEPS_PER_RATE_TIME * periods + 2.0 * periods;
+        let want = inside + heading + far + on_phases;
+        let est = estimate_steps(&s.problem, &s.options);
+        assert!(
+            (est.steps - want).abs() <= 1e-12 * want,
+            "{} vs {want}",
+            est.steps
+        );
+        assert_eq!(est.cause, StiffCause::K1);
+        assert!((est.rate - k1 / width).abs() <= 1e-12 * est.rate, "{est:?}");
+    }
+
+    /// The message's time scale is the reciprocal of its rate.
+    #[test]
+    fn the_time_scale_is_one_over_the_rate() {
+        let e = paper(&["k1=1e9"]).unwrap_err().to_string();
+        let number_after = |text: &str| -> f64 {
+            let rest = &e[e.find(text).unwrap_or_else(|| panic!("{e}")) + text.len()..];
+            rest.split(' ').next().unwrap().parse().unwrap()
+        };
+        let rate = number_after("the fastest rate is ");
+        let scale = number_after("(time scale ");
+        assert!((rate * scale - 1.0).abs() < 1e-3, "{e}");
+    }
+
+    /// Stiffness set by the reference's speed or its distance names the
+    /// reference key that sets it.
+    #[test]
+    fn a_fast_or_far_reference_names_its_key() {
+        let fast = paper(&[
+            "reference=line",
+            "reference.start=[0, 0]",
+            "reference.velocity=[1e7, 0]",
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            fast.contains("invalid reference.velocity = 1e7") && fast.contains("heading turns"),
+            "{fast}"
+        );
+        let far = paper(&[
+            "reference=line",
+            "reference.start=[1e8, 0]",
+            "reference.velocity=[0, 0]",
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            far.contains("invalid reference.start = ") && far.contains("too far"),
+            "{far}"
+        );
     }
 
     /// The estimate is a low one: below the steps the integrator takes, over

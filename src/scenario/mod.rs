@@ -386,4 +386,107 @@ mod tests {
         assert_eq!(line_column("a\nbc\nd", 3), (2, 2));
         assert_eq!(line_column("abc", 0), (1, 1));
     }
+
+    fn paper(sets: &[&str]) -> Result<Scenario, ScenarioError> {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml_str(PAPER_TOML, "paper", &sets)
+    }
+
+    #[test]
+    fn a_template_keeps_its_origin_and_overrides() {
+        let sets = vec!["theta0=2".to_string(), "rho=5".to_string()];
+        let template = Template::parse(PAPER_TOML, "paper.toml", &sets).unwrap();
+        assert_eq!(template.sets(), &sets[..]);
+        assert_eq!(template.origin(), "paper.toml");
+        assert_eq!(template.base().problem.controller.rho, 5.0);
+    }
+
+    /// Of several overrides, the one that breaks the schema is named alone.
+    #[test]
+    fn instantiate_names_the_override_that_breaks_the_schema() {
+        let template = Template::parse(PAPER_TOML, "paper.toml", &[]).unwrap();
+        let sets = [
+            "theta0=2".to_string(),
+            "rho=abc".to_string(),
+            "k1=1".to_string(),
+        ];
+        match template.instantiate(&sets) {
+            Err(ScenarioError::BadSet { arg, reason }) => {
+                assert_eq!(arg, "rho=abc", "{reason}");
+                assert!(reason.contains("expected a number"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn every_known_key_and_alias_resolves() {
+        assert!(known_keys().contains(&"controller.rho"));
+        assert!(known_keys().contains(&"reference.half_width"));
+        for key in known_keys() {
+            assert_eq!(resolve_key(key), Some(*key));
+        }
+        for (alias, full) in ALIASES {
+            assert_eq!(resolve_key(alias), Some(*full), "{alias}");
+        }
+        assert_eq!(resolve_key("nope"), None);
+    }
+
+    /// `--set reference=KIND` drops the keys the new kind does not use and
+    /// keeps the ones it shares.
+    #[test]
+    fn changing_the_reference_kind_keeps_only_the_keys_the_new_kind_uses() {
+        let circle = [
+            "reference=circle",
+            "reference.center=[1, 2]",
+            "reference.radius=0.5",
+            "reference.rate=0.3",
+        ];
+        let eight = paper(
+            &[
+                &circle[..],
+                &[
+                    "reference=figure-eight",
+                    "reference.half_width=1",
+                    "reference.height=0.5",
+                ],
+            ]
+            .concat(),
+        )
+        .unwrap();
+        match eight.problem.reference {
+            crate::sim::Reference::FigureEight { center, rate, .. } => {
+                assert_eq!((center.x, center.y, rate), (1.0, 2.0, 0.3));
+            }
+            other => panic!("{other:?}"),
+        }
+        let back = paper(&[&circle[..], &["reference=paper"]].concat()).unwrap();
+        assert_eq!(back.problem.reference, crate::sim::Reference::PaperCircle);
+    }
+
+    #[test]
+    fn random_widths_may_be_equal_but_not_reversed() {
+        let random = |min: &str, max: &str| {
+            paper(&[
+                "schedule=random",
+                &format!("schedule.width_min={min}"),
+                &format!("schedule.width_max={max}"),
+            ])
+        };
+        assert!(random("0.05", "0.05").is_ok());
+        let e = random("0.06", "0.05").unwrap_err().to_string();
+        assert!(
+            e.contains("schedule.width_max") && e.contains("must be ≥ schedule.width_min"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_horizon_is_at_most_1e6_s() {
+        let e = paper(&["t_end=2e6"]).unwrap_err().to_string();
+        assert!(
+            e.contains("simulation.t_end") && e.contains("must be ≤ 1e6 s"),
+            "{e}"
+        );
+    }
 }

@@ -112,7 +112,11 @@ mod tests {
     /// A straight-line reference with |ẋP| = 0.5 m/s, ρ = 1, T = 0.2:
     /// 2ρ·v_max·T = 0.2 exactly in floating point.
     fn line_with(k1: f64, k2: f64, d: f64) -> TheoremCheck {
-        let problem = Problem {
+        TheoremCheck::evaluate(&line_problem(k1, k2, d, SwitchingSet::Box))
+    }
+
+    fn line_problem(k1: f64, k2: f64, d: f64, set: SwitchingSet) -> Problem {
+        Problem {
             robot: Robot {
                 d,
                 initial: Pose {
@@ -130,7 +134,7 @@ mod tests {
                 k1,
                 k2,
                 rho: 1.0,
-                set: SwitchingSet::Box,
+                set,
             },
             schedule: Schedule::Periodic {
                 period: 0.2,
@@ -139,8 +143,7 @@ mod tests {
             actuators: None,
             disturbance: None,
             digital: None,
-        };
-        TheoremCheck::evaluate(&problem)
+        }
     }
 
     #[test]
@@ -175,5 +178,23 @@ mod tests {
         // σ = 2·rhs − 4ρ v_max T.
         assert!((printed_only.sigma_printed - (2.0 * 1.0 - 0.4)).abs() < 1e-15);
         assert!((printed_only.sigma_proof - (2.0 * 0.1 - 0.4)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn each_warning_appears_exactly_when_its_condition_holds() {
+        let check = |k1, k2, set| TheoremCheck::evaluate(&line_problem(k1, k2, 1.0, set));
+        let only = |c: &TheoremCheck, text: &str| {
+            assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+            assert!(c.warnings[0].contains(text), "{:?}", c.warnings);
+        };
+        // Both readings hold on the disc: nothing to warn about.
+        let quiet = check(0.3, 0.3, SwitchingSet::Disc);
+        assert!(quiet.warnings.is_empty(), "{:?}", quiet.warnings);
+        // The same on the box: only that the box is not invariant.
+        only(&check(0.3, 0.3, SwitchingSet::Box), "not invariant");
+        // Neither holds: only that (3.3) fails.
+        only(&check(0.1, 0.1, SwitchingSet::Disc), "(3.3) fails");
+        // The printed reading alone: only that the proof needs the minimum.
+        only(&check(1.0, 0.1, SwitchingSet::Disc), "the proof needs");
     }
 }
