@@ -6,7 +6,8 @@
 # mutant takes minutes, so this builds a small *harness crate*, also named
 # `intertrack`, holding copies of src/sim and src/scenario, the assets and fuzz
 # corpus they read, and the integration tests that use only those two modules:
-#   accuracy.rs, closed_form.rs, properties.rs, fuzz_corpus.rs, and robot.rs
+#   accuracy.rs, closed_form.rs, properties.rs, fuzz_corpus.rs,
+#   digital_metrics.rs, and robot.rs
 #   without its two tests that run the binary or the app
 #   (cli_rejects_a_bad_limit_with_exit_2_and_writes_nothing,
 #   the_app_lists_and_runs_the_presets).
@@ -39,7 +40,7 @@ cp -r "$repo/assets/scenarios" "$h/assets/"
 cp "$repo/fuzz/src/inputs.rs" "$h/fuzz/src/"
 cp -r "$repo/fuzz/corpus" "$h/fuzz/"
 cp "$repo/Cargo.lock" "$h/"
-for t in accuracy closed_form properties fuzz_corpus; do
+for t in accuracy closed_form properties fuzz_corpus digital_metrics; do
     cp "$repo/tests/$t.rs" "$h/tests/"
 done
 cp "$repo/tests/common/reference.rs" "$h/tests/common/"
@@ -65,7 +66,7 @@ fi
 # One test binary instead of five: a mutant relinks one, not five.
 {
     echo "//! The harness's integration tests, one binary (built by scripts/mutants.sh)."
-    for t in accuracy closed_form properties fuzz_corpus robot; do
+    for t in accuracy closed_form properties fuzz_corpus robot digital_metrics; do
         printf '\n#[path = "%s.rs"]\nmod %s;\n' "$t" "$t"
     done
 } > "$h/tests/harness.rs"

@@ -1,0 +1,120 @@
+//! The digital loop's summary (its metrics and transitions) against its own
+//! samples. With the controller's sample period, the delay and the sample
+//! spacing all binary fractions (multiples of 1/64 s), every input change
+//! falls on a sample, so each sample's input and mode hold until the next
+//! one: the integrals are sums over the samples, exact up to rounding.
+
+use std::path::Path;
+
+use intertrack::scenario::Scenario;
+use intertrack::sim::{simulate, Mode};
+
+fn gritsbot(sets: &[&str]) -> Scenario {
+    let mut all = vec![
+        "sample_dt=0.015625".to_string(),
+        "sample_period=0.0625".to_string(),
+    ];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
+    Scenario::load(&path, &all).unwrap()
+}
+
+fn close(a: f64, b: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= 1e-9 * b.abs().max(1e-9),
+        "{what}: {a} vs {b} from the samples"
+    );
+}
+
+#[test]
+fn digital_metrics_are_the_sums_over_the_samples() {
+    for sets in [&["delay=0.015625"][..], &["delay=0"], &["t_end=7.3"]] {
+        let s = gritsbot(sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let m = &run.metrics;
+        let dt = s.options.sample_dt;
+        let t_end = s.options.t_end;
+        // The samples are i·dt up to t_end; the last one's input holds to
+        // t_end (no command falls in that last part of a step).
+        let last = run.samples.last().unwrap();
+        assert!(
+            last.t <= t_end && t_end < last.t + dt,
+            "{sets:?}: ends at {}",
+            last.t
+        );
+        let mut spans: Vec<f64> = run.samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+        spans.push(t_end - last.t);
+        let held = || run.samples.iter().zip(&spans);
+
+        let mut in_mode = [0.0; 4];
+        let (mut l2, mut l1, mut saturated) = (0.0, 0.0, 0.0);
+        for (x, h) in held() {
+            in_mode[x.mode.index()] += h;
+            l2 += (x.input.v.powi(2) + x.input.omega.powi(2)) * h;
+            l1 += (x.input.v.abs() + x.input.omega.abs()) * h;
+            if x.input != x.commanded {
+                saturated += h;
+            }
+        }
+        for k in 0..4 {
+            close(
+                m.time_in_mode[k],
+                in_mode[k],
+                &format!("{sets:?}: time in mode {k}"),
+            );
+        }
+        let total: f64 = m.time_in_mode.iter().sum();
+        close(total, t_end, &format!("{sets:?}: time in all modes"));
+        close(m.effort_l2, l2, &format!("{sets:?}: effort_l2"));
+        close(m.effort_l1, l1, &format!("{sets:?}: effort_l1"));
+        assert!(saturated > 10.0 * dt, "{sets:?}: the preset saturates");
+        close(
+            m.time_saturated,
+            saturated,
+            &format!("{sets:?}: time saturated"),
+        );
+        close(
+            m.saturated_fraction,
+            saturated / t_end,
+            &format!("{sets:?}: saturated fraction"),
+        );
+        let off = in_mode[Mode::Off.index()];
+        close(
+            m.active_fraction,
+            1.0 - off / t_end,
+            &format!("{sets:?}: active fraction"),
+        );
+        // Peaks over the executed and the commanded inputs.
+        let peak = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| {
+            run.samples.iter().map(f).fold(0.0, f64::max)
+        };
+        assert_eq!(m.peak_v, peak(&|x| x.input.v.abs()), "{sets:?}");
+        assert_eq!(m.peak_omega, peak(&|x| x.input.omega.abs()), "{sets:?}");
+        assert_eq!(
+            m.peak_v_commanded,
+            peak(&|x| x.commanded.v.abs()),
+            "{sets:?}"
+        );
+        assert_eq!(
+            m.peak_omega_commanded,
+            peak(&|x| x.commanded.omega.abs()),
+            "{sets:?}"
+        );
+        // A transition wherever the mode changes from one sample to the
+        // next, after t = 0 (the first command sets the mode, not a switch).
+        let changes: Vec<(f64, Mode, Mode)> = run
+            .samples
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .map(|w| (w[1].t, w[0].mode, w[1].mode))
+            .collect();
+        assert!(changes.len() >= 3, "{sets:?}: {} changes", changes.len());
+        let transitions: Vec<(f64, Mode, Mode)> = run
+            .transitions
+            .iter()
+            .map(|x| (x.t, x.from, x.to))
+            .collect();
+        assert_eq!(transitions, changes, "{sets:?}");
+        assert_eq!(m.switches, changes.len(), "{sets:?}");
+    }
+}
