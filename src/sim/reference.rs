@@ -251,4 +251,61 @@ mod tests {
             assert!(d.length() < 1e-15);
         }
     }
+
+    /// The motion repeats after its period, and not after half of it; a
+    /// line and a circle at rate 0 have none.
+    #[test]
+    fn the_period_is_when_the_motion_repeats() {
+        for r in all() {
+            match r.period() {
+                None => assert!(matches!(r, Reference::Line { .. })),
+                Some(p) => {
+                    assert!(p > 0.0, "{r:?}");
+                    for t in [0.0, 0.8, 2.9] {
+                        let back = r.position(t + p) - r.position(t);
+                        assert!(back.length() < 1e-12, "{r:?}: {back:?}");
+                        // Half a period on is elsewhere on every closed curve here.
+                        let half = r.position(t + 0.5 * p) - r.position(t);
+                        assert!(half.length() > 1e-3, "{r:?}: {half:?}");
+                    }
+                }
+            }
+        }
+        assert_eq!(Reference::PaperCircle.period(), Some(std::f64::consts::TAU));
+        let still = Reference::Circle {
+            center: Vec2::ZERO,
+            radius: 1.0,
+            rate: 0.0,
+            phase: 0.0,
+        };
+        assert_eq!(still.period(), None);
+    }
+
+    /// `path` samples n points evenly from t0, over the span or one period.
+    #[test]
+    fn path_samples_the_span_or_one_period_evenly() {
+        for r in all() {
+            let (t0, t1): (f64, f64) = (0.5, 2.5);
+            let span = r.period().map_or(t1 - t0, |p| (t1 - t0).min(p));
+            let path = r.path(t0, t1, 5);
+            assert_eq!(path.len(), 5);
+            for (i, q) in path.iter().enumerate() {
+                let want = r.position(t0 + span * i as f64 / 4.0);
+                assert!((*q - want).length() < 1e-15, "{r:?} point {i}");
+            }
+            // Over a long span a periodic curve is drawn once round.
+            if let Some(p) = r.period() {
+                let long = r.path(t0, t0 + 10.0 * p, 3);
+                assert!((long[2] - r.position(t0 + p)).length() < 1e-15, "{r:?}");
+            }
+            assert_eq!(r.path(t0, t1, 0).len(), 2);
+        }
+    }
+
+    /// The names are the scenario file's `reference.kind` values.
+    #[test]
+    fn kind_names_are_the_scenario_kinds() {
+        let names: Vec<&str> = all().iter().map(Reference::kind_name).collect();
+        assert_eq!(names, ["paper", "circle", "line", "figure-eight"]);
+    }
 }

@@ -312,3 +312,30 @@ pub fn simulate_into(
     }
     Integration::new(problem, opts, sink).run()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A period breaks a bound only when its ratio is more than 1e-9
+    /// (relative) over it: rounding at the bound is not a break.
+    #[test]
+    fn a_period_breaks_a_bound_only_beyond_rounding() {
+        let at = |ratio: f64| PeriodContraction {
+            k: 3,
+            ratio,
+            bound_proof: 0.5,
+            bound_printed: 0.25,
+        };
+        let checks: [(f64, fn(&PeriodContraction) -> bool); 2] = [
+            (0.5, PeriodContraction::breaks_proof),
+            (0.25, PeriodContraction::breaks_printed),
+        ];
+        for (bound, breaks) in checks {
+            assert!(!breaks(&at(0.5 * bound)), "{bound}");
+            assert!(!breaks(&at(bound)), "{bound}");
+            assert!(!breaks(&at(bound * (1.0 + 5e-10))), "{bound}");
+            assert!(breaks(&at(bound * (1.0 + 2e-9))), "{bound}");
+        }
+    }
+}
