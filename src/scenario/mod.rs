@@ -489,4 +489,15 @@ mod tests {
             "{e}"
         );
     }
+
+    #[test]
+    fn at_most_ten_million_samples() {
+        let e = paper(&["t_end=1e5", "sample_dt=0.01"])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("simulation.sample_dt") && e.contains("gives 10000001 samples"),
+            "{e}"
+        );
+    }
 }
