@@ -118,3 +118,81 @@ fn digital_metrics_are_the_sums_over_the_samples() {
         assert_eq!(m.switches, changes.len(), "{sets:?}");
     }
 }
+
+fn paper(sets: &[String]) -> Scenario {
+    Scenario::from_toml_str(intertrack::scenario::PAPER_TOML, "paper", sets).unwrap()
+}
+
+/// The first t in [lo, hi] where `inside` holds, for a set entered once.
+fn bisect(inside: impl Fn(f64) -> bool, mut lo: f64, mut hi: f64) -> f64 {
+    assert!(!inside(lo) && inside(hi));
+    while hi - lo > 1e-14 {
+        let mid = 0.5 * (lo + hi);
+        if inside(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// Before the first command acts (delay 1 s) the robot holds still (or only
+/// drifts), and the error passes through the disc |ẽ| ≤ 1/ρ and out again
+/// within that one arc: neither end of the arc is inside, yet the first
+/// entry is found, to the closed form's time.
+#[test]
+fn a_first_entry_inside_one_held_arc_is_found() {
+    let rho = 50.0;
+    let common = |x0: f64, extra: &[&str]| -> Vec<String> {
+        let mut sets: Vec<String> = [
+            "set=disc",
+            "rho=50",
+            "d=0.2",
+            "theta0=0",
+            "sample_period=1",
+            "delay=1",
+            "t_end=2",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        sets.push(format!("x0={x0}"));
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        sets
+    };
+    // 1. The paper's circle sweeps past a still N placed on it at tc:
+    //    |P(t) − P(tc)| = 2·0.1·sin(|t − tc|/2).
+    let tc: f64 = 0.22;
+    let p = |t: f64| glam::DVec2::new(0.1 - 0.1 * t.cos(), 0.1 * t.sin());
+    let n0 = p(tc);
+    let s = paper(&common(n0.x - 0.2, &[&format!("y0={}", n0.y)]));
+    let entry = tc - 2.0 * (1.0 / rho / 0.2_f64).asin();
+    // 2. A still reference and N drifting through it, with a sinusoidal
+    //    part: x_N(t) = −0.08 + 0.1t + 0.09(1 − cos πt)/π.
+    let drift = [
+        "y0=0",
+        "reference=line",
+        "reference.start=[0, 0]",
+        "reference.velocity=[0, 0]",
+        "disturbance.vx=0.1",
+        "disturbance.vx_amp=0.09",
+        "disturbance.frequency=0.5",
+    ];
+    let s2 = paper(&common(-0.08 - 0.2, &drift));
+    let xn = |t: f64| {
+        -0.08 + 0.1 * t + 0.09 * (1.0 - (std::f64::consts::PI * t).cos()) / std::f64::consts::PI
+    };
+    let entry2 = bisect(|t| rho * xn(t).abs() <= 1.0, 0.0, 0.6);
+    assert!(
+        rho * xn(1.0).abs() > 1.0,
+        "leaves again before the first command"
+    );
+    for (s, want) in [(s, entry), (s2, entry2)] {
+        let c = &s.problem.controller;
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert!(c.set.g(c.rho, run.samples[0].e) > 0.0, "starts outside");
+        let got = run.metrics.first_entry.expect("enters");
+        assert!((got - want).abs() < 1e-9, "first entry {got} vs {want}");
+    }
+}
