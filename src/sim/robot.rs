@@ -577,4 +577,62 @@ mod tests {
         }
         assert!((acc - d.displacement_in_world(t0, t1)).length() < 1e-9);
     }
+
+    /// An event on a free limit holds it at the side the value left by; an
+    /// event on a held one frees it. Under scale, one factor binds at a time.
+    #[test]
+    fn flip_holds_a_limit_at_the_side_it_left_by_and_frees_a_held_one() {
+        let u = Input {
+            v: -0.6,
+            omega: -8.0,
+        };
+        let held = |h: [i8; 4]| SatPattern { held: h };
+        let clip = grits(Saturation::Clip);
+        assert_eq!(clip.flip(SatPattern::FREE, 0, u), held([-1, 0, 0, 0]));
+        assert_eq!(clip.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
+        assert_eq!(clip.flip(held([-1, 0, 0, 0]), 0, u), SatPattern::FREE);
+        let (left, right) = clip.wheels.unwrap().speeds(Input {
+            v: -0.2,
+            omega: -3.64,
+        });
+        let side = |x: f64| if x >= 0.0 { 1 } else { -1 };
+        let both = held([-1, -1, 0, 0]);
+        assert_eq!(clip.flip(both, 2, u), held([-1, -1, side(left), 0]));
+        assert_eq!(clip.flip(both, 3, u), held([-1, -1, 0, side(right)]));
+        let scale = grits(Saturation::Scale);
+        assert_eq!(scale.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
+        assert_eq!(scale.flip(held([0, -1, 0, 0]), 1, u), SatPattern::FREE);
+        assert_eq!(scale.flip(held([0, -1, 0, 0]), 0, u), held([-1, 0, 0, 0]));
+        let positive = Input { v: 0.6, omega: 8.0 };
+        assert_eq!(
+            scale.flip(SatPattern::FREE, 0, positive),
+            held([1, 0, 0, 0])
+        );
+    }
+
+    /// A disturbance is zero only when every drift and turn term is; the
+    /// frequency alone changes nothing.
+    #[test]
+    fn a_disturbance_is_zero_only_when_every_term_is() {
+        let zero = Disturbance {
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.0,
+            vx_amp: 0.0,
+            vy_amp: 0.0,
+            frequency: 2.0,
+        };
+        assert!(zero.is_zero());
+        for i in 0..5 {
+            let mut w = zero;
+            *[
+                &mut w.vx,
+                &mut w.vy,
+                &mut w.omega,
+                &mut w.vx_amp,
+                &mut w.vy_amp,
+            ][i] = 0.1;
+            assert!(!w.is_zero(), "{w:?}");
+        }
+    }
 }
