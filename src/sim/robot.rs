@@ -635,4 +635,33 @@ mod tests {
             assert!(!w.is_zero(), "{w:?}");
         }
     }
+
+    #[test]
+    fn splitmix64_matches_the_reference_outputs() {
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    /// Either σ alone makes noise, on its own components only.
+    #[test]
+    fn each_noise_sigma_acts_alone() {
+        let digital = |noise_position: f64, noise_heading: f64| Digital {
+            sample_period: 0.03,
+            delay: 0.0,
+            noise_position,
+            noise_heading,
+            seed: 5,
+        };
+        let heading_only = digital(0.0, 0.02);
+        let position_only = digital(0.003, 0.0);
+        for j in 0..20 {
+            let (x, y, th) = heading_only.noise(j);
+            assert_eq!((x, y), (0.0, 0.0));
+            assert!(th != 0.0, "sample {j}");
+            let (x, y, th) = position_only.noise(j);
+            assert!(x != 0.0 && y != 0.0, "sample {j}");
+            assert_eq!(th, 0.0);
+        }
+        assert_eq!(digital(0.0, 0.0).noise(3), (0.0, 0.0, 0.0));
+    }
 }

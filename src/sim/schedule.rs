@@ -165,4 +165,49 @@ mod tests {
         let just_before = s.period_start(37) - 1e-12;
         assert_eq!(s.phase_at(just_before), (36, false));
     }
+
+    /// The published SplitMix64 outputs for the states 0 and 0x9E3779B97F4A7C15
+    /// (the generator's first two outputs from seed 0).
+    #[test]
+    fn splitmix64_matches_the_reference_outputs() {
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    /// Where t/T rounds below k at t = kT (4.3/0.1 = 42.99…), the period
+    /// index is still k.
+    #[test]
+    fn the_period_index_survives_rounding_in_the_division() {
+        let s = Schedule::Periodic {
+            period: 0.1,
+            width: 0.07,
+        };
+        let t = s.period_start(43);
+        assert!(((t / 0.1).floor() as u64) < 43, "the case rounds down");
+        assert_eq!(s.phase_at(t), (43, true));
+        assert_eq!(s.phase_at(t + 0.08), (43, false));
+    }
+
+    #[test]
+    fn width_range_and_kind_name_per_kind() {
+        let periodic = Schedule::Periodic {
+            period: 0.1,
+            width: 0.07,
+        };
+        let list = Schedule::List {
+            period: 0.1,
+            widths: vec![0.05, 0.02, 0.08],
+        };
+        let random = Schedule::Random {
+            period: 0.1,
+            min: 0.03,
+            max: 0.06,
+            seed: 1,
+        };
+        assert_eq!(periodic.width_range(), (0.07, 0.07));
+        assert_eq!(list.width_range(), (0.02, 0.08));
+        assert_eq!(random.width_range(), (0.03, 0.06));
+        let names = [&periodic, &list, &random].map(Schedule::kind_name);
+        assert_eq!(names, ["periodic", "list", "random"]);
+    }
 }
