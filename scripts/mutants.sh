@@ -66,6 +66,8 @@ fi
 # One test binary instead of five: a mutant relinks one, not five.
 {
     echo "//! The harness's integration tests, one binary (built by scripts/mutants.sh)."
+    echo "// (Two of the files load tests/common as their own module.)"
+    echo "#![allow(clippy::duplicate_mod)]"
     for t in accuracy closed_form properties fuzz_corpus robot digital_metrics; do
         printf '\n#[path = "%s.rs"]\nmod %s;\n' "$t" "$t"
     done

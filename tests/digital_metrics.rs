@@ -56,12 +56,8 @@ fn digital_metrics_are_the_sums_over_the_samples() {
                 saturated += h;
             }
         }
-        for k in 0..4 {
-            close(
-                m.time_in_mode[k],
-                in_mode[k],
-                &format!("{sets:?}: time in mode {k}"),
-            );
+        for (k, (metric, sum)) in m.time_in_mode.iter().zip(in_mode).enumerate() {
+            close(*metric, sum, &format!("{sets:?}: time in mode {k}"));
         }
         let total: f64 = m.time_in_mode.iter().sum();
         close(total, t_end, &format!("{sets:?}: time in all modes"));

@@ -327,15 +327,18 @@ mod tests {
             bound_proof: 0.5,
             bound_printed: 0.25,
         };
-        let checks: [(f64, fn(&PeriodContraction) -> bool); 2] = [
-            (0.5, PeriodContraction::breaks_proof),
-            (0.25, PeriodContraction::breaks_printed),
-        ];
-        for (bound, breaks) in checks {
-            assert!(!breaks(&at(0.5 * bound)), "{bound}");
-            assert!(!breaks(&at(bound)), "{bound}");
-            assert!(!breaks(&at(bound * (1.0 + 5e-10))), "{bound}");
-            assert!(breaks(&at(bound * (1.0 + 2e-9))), "{bound}");
+        for (bound, proof) in [(0.5, true), (0.25, false)] {
+            let breaks = |c: PeriodContraction| {
+                if proof {
+                    c.breaks_proof()
+                } else {
+                    c.breaks_printed()
+                }
+            };
+            assert!(!breaks(at(0.5 * bound)), "{bound}");
+            assert!(!breaks(at(bound)), "{bound}");
+            assert!(!breaks(at(bound * (1.0 + 5e-10))), "{bound}");
+            assert!(breaks(at(bound * (1.0 + 2e-9))), "{bound}");
         }
     }
 }
