@@ -18,13 +18,18 @@
 #
 # Usage: scripts/mutants.sh [cargo-mutants arguments...]
 #   e.g. scripts/mutants.sh --list
-#        scripts/mutants.sh -f src/sim/theorem.rs
-#        scripts/mutants.sh --shard 0/4
+#        scripts/mutants.sh -j 1 --timeout-multiplier 3 -f src/sim/theorem.rs
+#        scripts/mutants.sh -j 1 --timeout-multiplier 3 --shard 0/3 --sharding round-robin
+#   then scripts/mutants_table.py target/mutants-harness/mutants.out/outcomes.json
+# Arguments replace the defaults (-j 1 --timeout-multiplier 3).
 # Environment: MUTANTS_HARNESS (default target/mutants-harness) is where the
 # harness crate is built; its target/ is kept between runs. Results go to
 # MUTANTS_HARNESS/mutants.out/ (outcomes.json, caught.txt, missed.txt, ...).
 # Without arguments it runs every mutant, one build at a time, with a
-# timeout of 3x the baseline test time. Doctests are not run.
+# timeout of 3x the baseline test time. `cargo test` runs the unit tests,
+# the integration tests and then the doctests, each only if the ones before
+# passed, so the doctests (slow to build) run only for mutants that survive
+# the rest.
 set -euo pipefail
 
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -124,6 +129,5 @@ cd "$h"
 if [ $# -eq 0 ]; then
     set -- -j 1 --timeout-multiplier 3
 fi
-# Unit and integration tests, no doctests (each doctest is its own build);
-# the scratch copy starts from the harness's built dependencies.
-exec cargo mutants --cargo-test-arg=--tests --copy-target=true "$@"
+# The scratch copy starts from the harness's built dependencies.
+exec cargo mutants --copy-target=true "$@"
