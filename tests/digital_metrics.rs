@@ -192,3 +192,31 @@ fn a_first_entry_inside_one_held_arc_is_found() {
         assert!((got - want).abs() < 1e-9, "first entry {got} vs {want}");
     }
 }
+
+/// The robot holds still for the whole run (the first command would act at
+/// 10 s) with N on P(0): |ẽ| = 0.2·|sin(t/2)| starts and ends below
+/// settle_tol = 0.1 and rises above it in between, all in one arc; the
+/// settling time is the last downward crossing, 5π/3.
+#[test]
+fn a_settling_inside_one_held_arc_is_found() {
+    let sets: Vec<String> = [
+        "x0=-0.2",
+        "y0=0",
+        "theta0=0",
+        "d=0.2",
+        "sample_period=10",
+        "delay=10",
+        "t_end=7",
+        "simulation.settle_tol=0.1",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let s = paper(&sets);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    assert!(run.samples[0].e.length() < 1e-12);
+    assert!(run.samples.last().unwrap().e.length() < 0.1);
+    let want = 5.0 * std::f64::consts::PI / 3.0;
+    let got = run.metrics.settling_time.expect("settles");
+    assert!((got - want).abs() < 1e-9, "settles at {got}, not {want}");
+}
