@@ -193,30 +193,43 @@ fn a_first_entry_inside_one_held_arc_is_found() {
     }
 }
 
-/// The robot holds still for the whole run (the first command would act at
-/// 10 s) with N on P(0): |ẽ| = 0.2·|sin(t/2)| starts and ends below
-/// settle_tol = 0.1 and rises above it in between, all in one arc; the
-/// settling time is the last downward crossing, 5π/3.
+/// The robot holds still for the whole run (the first command would act
+/// after t_end) with N at the paper circle's point P(tN), so
+/// |ẽ| = 0.2·|sin((t − tN)/2)|. In each case |ẽ| starts and ends below
+/// settle_tol and rises above it in between, all in one arc, and the settling
+/// time is the last downward crossing, to the closed form's time:
+/// 1. tN = 0, tol = 0.1, t_end = 7 (a whole turn): 5π/3;
+/// 2. tN = 0.5 − π, tol = 0.195, t_end = 1 (|ẽ| peaks at 0.2 at t = 0.5
+///    and ends at 0.1938): 0.5 + π − 2·asin(0.975).
 #[test]
 fn a_settling_inside_one_held_arc_is_found() {
-    let sets: Vec<String> = [
-        "x0=-0.2",
-        "y0=0",
-        "theta0=0",
-        "d=0.2",
-        "sample_period=10",
-        "delay=10",
-        "t_end=7",
-        "simulation.settle_tol=0.1",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let s = paper(&sets);
-    let run = simulate(&s.problem, &s.options).unwrap();
-    assert!(run.samples[0].e.length() < 1e-12);
-    assert!(run.samples.last().unwrap().e.length() < 0.1);
-    let want = 5.0 * std::f64::consts::PI / 3.0;
-    let got = run.metrics.settling_time.expect("settles");
-    assert!((got - want).abs() < 1e-9, "settles at {got}, not {want}");
+    let pi = std::f64::consts::PI;
+    for (t_n, tol, t_end, want) in [
+        (0.0, 0.1, 7.0, 5.0 * pi / 3.0),
+        (0.5 - pi, 0.195, 1.0, 0.5 + pi - 2.0 * 0.975_f64.asin()),
+    ] {
+        let n = glam::DVec2::new(0.1 - 0.1 * f64::cos(t_n), 0.1 * f64::sin(t_n));
+        let sets: Vec<String> = vec![
+            format!("x0={}", n.x - 0.2),
+            format!("y0={}", n.y),
+            "theta0=0".into(),
+            "d=0.2".into(),
+            // Inside Ωρ from the start: no first entry to look for.
+            "rho=1".into(),
+            "sample_period=10".into(),
+            "delay=10".into(),
+            format!("t_end={t_end}"),
+            format!("simulation.settle_tol={tol}"),
+        ];
+        let s = paper(&sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let (first, last) = (
+            run.samples[0].e.length(),
+            run.samples.last().unwrap().e.length(),
+        );
+        assert!(first < tol && last < tol, "{first} {last}");
+        assert_eq!(run.metrics.first_entry, Some(0.0));
+        let got = run.metrics.settling_time.expect("settles");
+        assert!((got - want).abs() < 1e-9, "settles at {got}, not {want}");
+    }
 }
