@@ -418,6 +418,22 @@ mod tests {
             fast.contains("invalid reference.velocity = 1e7") && fast.contains("heading turns"),
             "{fast}"
         );
+        // v_max/|d| = 5/0.3: the speed (5) is further from 1 than 1/|d| = 3.3.
+        let moderate = paper(&[
+            "reference=line",
+            "reference.start=[0, 0]",
+            "reference.velocity=[5, 0]",
+            "d=0.3",
+            "t_end=1000",
+            "simulation.max_steps=1000",
+        ])
+        .unwrap_err()
+        .to_string();
+        assert!(
+            moderate.contains("invalid reference.velocity = 5")
+                && moderate.contains("heading turns"),
+            "{moderate}"
+        );
         let far = paper(&[
             "reference=line",
             "reference.start=[1e8, 0]",
