@@ -258,4 +258,53 @@ mod tests {
             assert!((step.dense(1.0)[i] - step.y1[i]).abs() < 1e-15);
         }
     }
+
+    /// The controller: h·clamp(0.9·err^(−1/5), 0.2, 5), and 5h for err = 0.
+    #[test]
+    fn next_step_size_follows_the_error_and_is_limited() {
+        assert_eq!(next_step_size(0.1, 0.0), 0.5);
+        assert!((next_step_size(0.1, 1.0) - 0.09).abs() < 1e-15);
+        let grown = next_step_size(0.1, 0.5);
+        assert!((grown - 0.1 * 0.9 * 0.5_f64.powf(-0.2)).abs() < 1e-15);
+        assert!(grown > 0.1);
+        assert!((next_step_size(0.1, 1e10) - 0.02).abs() < 1e-15);
+        assert!((next_step_size(0.1, 1e-10) - 0.5).abs() < 1e-15);
+    }
+
+    /// Hairer's starting step (Hairer, Nørsett & Wanner, *Solving ODEs I*,
+    /// II.4), with the exponent 1/5 used here, computed by hand for the
+    /// rotation; a state near zero starts from h0 = 1e-6; h_max caps it.
+    #[test]
+    fn initial_step_is_hairers_guess() {
+        let (rtol, atol) = (1e-6, 1e-8);
+        let t0 = 0.3;
+        let y0 = exact(t0);
+        let f0 = rot(t0, &y0);
+        let rms = |v: &[f64; 3]| {
+            let sc = |i: usize| atol + rtol * y0[i].abs();
+            ((0..3).map(|i| (v[i] / sc(i)).powi(2)).sum::<f64>() / 3.0).sqrt()
+        };
+        let (d0, d1) = (rms(&[y0[0], y0[1], y0[2]]), rms(&[f0[0], f0[1], f0[2]]));
+        let h0 = 0.01 * d0 / d1;
+        let y1: State = std::array::from_fn(|i| y0[i] + h0 * f0[i]);
+        let f1 = rot(t0 + h0, &y1);
+        let d2 = rms(&[
+            (f1[0] - f0[0]) / h0,
+            (f1[1] - f0[1]) / h0,
+            (f1[2] - f0[2]) / h0,
+        ]);
+        let want = (100.0 * h0).min((0.01 / d1.max(d2)).powf(0.2));
+        let mut f = rot;
+        let got = initial_step(&mut f, t0, &y0, &f0, rtol, atol, 1.0);
+        assert!((got - want).abs() <= 1e-12 * want, "{got} vs {want}");
+        assert_eq!(initial_step(&mut f, t0, &y0, &f0, rtol, atol, 1e-4), 1e-4);
+        // At rest at the origin (d0, d1 < 1e-5): from h0 = 1e-6, with
+        // f' = 0 (d2 = 0): max(h0·1e-3, 1e-6) = 1e-6.
+        let mut still = |_t: f64, _y: &State| [0.0; DIM];
+        let zero = [0.0; DIM];
+        assert_eq!(
+            initial_step(&mut still, 0.0, &zero, &zero, rtol, atol, 1.0),
+            1e-6
+        );
+    }
 }
