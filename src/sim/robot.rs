@@ -591,14 +591,20 @@ mod tests {
         assert_eq!(clip.flip(SatPattern::FREE, 0, u), held([-1, 0, 0, 0]));
         assert_eq!(clip.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
         assert_eq!(clip.flip(held([-1, 0, 0, 0]), 0, u), SatPattern::FREE);
+        // With ω held at −3.64 and v = 0.05 free, the wheels turn opposite
+        // ways: each wheel's event holds it at its own side.
+        let turning = Input {
+            v: 0.05,
+            omega: -8.0,
+        };
         let (left, right) = clip.wheels.unwrap().speeds(Input {
-            v: -0.2,
+            v: 0.05,
             omega: -3.64,
         });
-        let side = |x: f64| if x >= 0.0 { 1 } else { -1 };
-        let both = held([-1, -1, 0, 0]);
-        assert_eq!(clip.flip(both, 2, u), held([-1, -1, side(left), 0]));
-        assert_eq!(clip.flip(both, 3, u), held([-1, -1, 0, side(right)]));
+        assert!(left > 0.0 && right < 0.0, "{left} {right}");
+        let omega_held = held([0, -1, 0, 0]);
+        assert_eq!(clip.flip(omega_held, 2, turning), held([0, -1, 1, 0]));
+        assert_eq!(clip.flip(omega_held, 3, turning), held([0, -1, 0, -1]));
         let scale = grits(Saturation::Scale);
         assert_eq!(scale.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
         assert_eq!(scale.flip(held([0, -1, 0, 0]), 1, u), SatPattern::FREE);
