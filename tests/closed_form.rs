@@ -78,6 +78,40 @@ fn equal_gains_give_exact_exponential_decay_for_every_reference() {
     }
 }
 
+/// The same exact decay gives the settling time in closed form:
+/// |ẽ(0)| e^{−k t} = settle_tol at t = ln(|ẽ(0)|/settle_tol)/k.
+#[test]
+fn settling_time_is_exact_under_exponential_decay() {
+    for reference in [REFERENCES[0], REFERENCES[2]] {
+        for controller in ["intermittent", "continuous"] {
+            let c_set = format!("controller={controller}");
+            let mut sets = vec![
+                "k1=0.3",
+                "k2=1.5",
+                "d=0.2",
+                "rho=5",
+                "set=disc",
+                "theta0=0.1",
+                "t_end=15",
+                "simulation.settle_tol=0.005",
+                c_set.as_str(),
+            ];
+            sets.extend_from_slice(reference);
+            let p0 = paper_with(&sets).problem.reference.position(0.0);
+            let x0 = format!("x0={}", p0.x - 0.2 * 0.1f64.cos() - 0.03);
+            let y0 = format!("y0={}", p0.y - 0.2 * 0.1f64.sin() + 0.02);
+            sets.push(&x0);
+            sets.push(&y0);
+            let s = paper_with(&sets);
+            let e0 = s.problem.initial_error().length();
+            let want = (e0 / 0.005).ln() / 0.3;
+            let run = simulate(&s.problem, &s.options).unwrap();
+            let got = run.metrics.settling_time.expect("settles");
+            assert!((got - want).abs() < 1e-8, "{sets:?}: {got} vs {want}");
+        }
+    }
+}
+
 /// A fixed target (zero velocity) and k1 = |d|k2 = k: during the off
 /// intervals ẽ is constant, during the on intervals |ẽ| decays at k/Δ_k, so
 /// the first entry into the disc is at a closed-form time.

@@ -1,4 +1,5 @@
-//! The continuous-time integrator's step budget and counters.
+//! The continuous-time integrator's step budget, counters and summary
+//! fractions.
 
 use intertrack::scenario::{Scenario, PAPER_TOML};
 use intertrack::sim::{simulate, SimError};
@@ -39,5 +40,29 @@ fn rejected_steps_are_counted() {
         run.stats.evaluations >= 6 * (run.stats.accepted + run.stats.rejected),
         "{:?}",
         run.stats
+    );
+}
+
+/// With saturating actuators the saturated fraction is the time saturated
+/// over the horizon, and the active fraction the time not off.
+#[test]
+fn the_summary_fractions_are_the_times_over_the_horizon() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
+    // The GRITSbot preset's limits, in continuous time (no digital section).
+    let mut s = Scenario::load(&path, &[]).unwrap();
+    s.problem.digital = None;
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let m = &run.metrics;
+    let t_end = s.options.t_end;
+    assert!(m.time_saturated > 0.1, "{m:?}");
+    assert!(
+        (m.saturated_fraction - m.time_saturated / t_end).abs() < 1e-12,
+        "{m:?}"
+    );
+    let off = m.time_in_mode[intertrack::sim::Mode::Off.index()];
+    assert!(
+        (m.active_fraction - (1.0 - off / t_end)).abs() < 1e-12,
+        "{m:?}"
     );
 }
