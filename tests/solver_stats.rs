@@ -66,3 +66,31 @@ fn the_summary_fractions_are_the_times_over_the_horizon() {
         "{m:?}"
     );
 }
+
+/// The effort integrals ∫(v² + ω²) and ∫(|v| + |ω|) agree with the
+/// trapezoid rule over fine samples (the input jumps at switching instants,
+/// which costs the trapezoid about dt·jump each).
+#[test]
+fn the_effort_integrals_agree_with_the_samples() {
+    let s = paper(&["theta0=2", "t_end=5", "sample_dt=0.0005"]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let trapezoid = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| -> f64 {
+        run.samples
+            .windows(2)
+            .map(|w| 0.5 * (w[1].t - w[0].t) * (f(&w[0]) + f(&w[1])))
+            .sum()
+    };
+    let l2 = trapezoid(&|x| x.input.v.powi(2) + x.input.omega.powi(2));
+    let l1 = trapezoid(&|x| x.input.v.abs() + x.input.omega.abs());
+    let m = &run.metrics;
+    assert!(
+        (m.effort_l2 - l2).abs() < 5e-3 * l2,
+        "{} vs {l2}",
+        m.effort_l2
+    );
+    assert!(
+        (m.effort_l1 - l1).abs() < 5e-3 * l1,
+        "{} vs {l1}",
+        m.effort_l1
+    );
+}
