@@ -577,4 +577,97 @@ mod tests {
         }
         assert!((acc - d.displacement_in_world(t0, t1)).length() < 1e-9);
     }
+
+    /// An event on a free limit holds it at the side the value left by; an
+    /// event on a held one frees it. Under scale, one factor binds at a time.
+    #[test]
+    fn flip_holds_a_limit_at_the_side_it_left_by_and_frees_a_held_one() {
+        let u = Input {
+            v: -0.6,
+            omega: -8.0,
+        };
+        let held = |h: [i8; 4]| SatPattern { held: h };
+        let clip = grits(Saturation::Clip);
+        assert_eq!(clip.flip(SatPattern::FREE, 0, u), held([-1, 0, 0, 0]));
+        assert_eq!(clip.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
+        assert_eq!(clip.flip(held([-1, 0, 0, 0]), 0, u), SatPattern::FREE);
+        // With ω held at −3.64 and v = 0.05 free, the wheels turn opposite
+        // ways: each wheel's event holds it at its own side.
+        let turning = Input {
+            v: 0.05,
+            omega: -8.0,
+        };
+        let (left, right) = clip.wheels.unwrap().speeds(Input {
+            v: 0.05,
+            omega: -3.64,
+        });
+        assert!(left > 0.0 && right < 0.0, "{left} {right}");
+        let omega_held = held([0, -1, 0, 0]);
+        assert_eq!(clip.flip(omega_held, 2, turning), held([0, -1, 1, 0]));
+        assert_eq!(clip.flip(omega_held, 3, turning), held([0, -1, 0, -1]));
+        let scale = grits(Saturation::Scale);
+        assert_eq!(scale.flip(SatPattern::FREE, 1, u), held([0, -1, 0, 0]));
+        assert_eq!(scale.flip(held([0, -1, 0, 0]), 1, u), SatPattern::FREE);
+        assert_eq!(scale.flip(held([0, -1, 0, 0]), 0, u), held([-1, 0, 0, 0]));
+        let positive = Input { v: 0.6, omega: 8.0 };
+        assert_eq!(
+            scale.flip(SatPattern::FREE, 0, positive),
+            held([1, 0, 0, 0])
+        );
+    }
+
+    /// A disturbance is zero only when every drift and turn term is; the
+    /// frequency alone changes nothing.
+    #[test]
+    fn a_disturbance_is_zero_only_when_every_term_is() {
+        let zero = Disturbance {
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.0,
+            vx_amp: 0.0,
+            vy_amp: 0.0,
+            frequency: 2.0,
+        };
+        assert!(zero.is_zero());
+        for i in 0..5 {
+            let mut w = zero;
+            *[
+                &mut w.vx,
+                &mut w.vy,
+                &mut w.omega,
+                &mut w.vx_amp,
+                &mut w.vy_amp,
+            ][i] = 0.1;
+            assert!(!w.is_zero(), "{w:?}");
+        }
+    }
+
+    #[test]
+    fn splitmix64_matches_the_reference_outputs() {
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
+    }
+
+    /// Either σ alone makes noise, on its own components only.
+    #[test]
+    fn each_noise_sigma_acts_alone() {
+        let digital = |noise_position: f64, noise_heading: f64| Digital {
+            sample_period: 0.03,
+            delay: 0.0,
+            noise_position,
+            noise_heading,
+            seed: 5,
+        };
+        let heading_only = digital(0.0, 0.02);
+        let position_only = digital(0.003, 0.0);
+        for j in 0..20 {
+            let (x, y, th) = heading_only.noise(j);
+            assert_eq!((x, y), (0.0, 0.0));
+            assert!(th != 0.0, "sample {j}");
+            let (x, y, th) = position_only.noise(j);
+            assert!(x != 0.0 && y != 0.0, "sample {j}");
+            assert_eq!(th, 0.0);
+        }
+        assert_eq!(digital(0.0, 0.0).noise(3), (0.0, 0.0, 0.0));
+    }
 }

@@ -1,0 +1,235 @@
+//! The digital loop's summary (its metrics and transitions) against its own
+//! samples. With the controller's sample period, the delay and the sample
+//! spacing all binary fractions (multiples of 1/64 s), every input change
+//! falls on a sample, so each sample's input and mode hold until the next
+//! one: the integrals are sums over the samples, exact up to rounding.
+
+use std::path::Path;
+
+use intertrack::scenario::Scenario;
+use intertrack::sim::{simulate, Mode};
+
+fn gritsbot(sets: &[&str]) -> Scenario {
+    let mut all = vec![
+        "sample_dt=0.015625".to_string(),
+        "sample_period=0.0625".to_string(),
+    ];
+    all.extend(sets.iter().map(|s| s.to_string()));
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
+    Scenario::load(&path, &all).unwrap()
+}
+
+fn close(a: f64, b: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= 1e-9 * b.abs().max(1e-9),
+        "{what}: {a} vs {b} from the samples"
+    );
+}
+
+#[test]
+fn digital_metrics_are_the_sums_over_the_samples() {
+    for sets in [&["delay=0.015625"][..], &["delay=0"], &["t_end=7.3"]] {
+        let s = gritsbot(sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let m = &run.metrics;
+        let dt = s.options.sample_dt;
+        let t_end = s.options.t_end;
+        // The samples are i·dt up to t_end; the last one's input holds to
+        // t_end (no command falls in that last part of a step).
+        let last = run.samples.last().unwrap();
+        assert!(
+            last.t <= t_end && t_end < last.t + dt,
+            "{sets:?}: ends at {}",
+            last.t
+        );
+        let mut spans: Vec<f64> = run.samples.windows(2).map(|w| w[1].t - w[0].t).collect();
+        spans.push(t_end - last.t);
+        let held = || run.samples.iter().zip(&spans);
+
+        let mut in_mode = [0.0; 4];
+        let (mut l2, mut l1, mut saturated) = (0.0, 0.0, 0.0);
+        for (x, h) in held() {
+            in_mode[x.mode.index()] += h;
+            l2 += (x.input.v.powi(2) + x.input.omega.powi(2)) * h;
+            l1 += (x.input.v.abs() + x.input.omega.abs()) * h;
+            if x.input != x.commanded {
+                saturated += h;
+            }
+        }
+        for (k, (metric, sum)) in m.time_in_mode.iter().zip(in_mode).enumerate() {
+            close(*metric, sum, &format!("{sets:?}: time in mode {k}"));
+        }
+        let total: f64 = m.time_in_mode.iter().sum();
+        close(total, t_end, &format!("{sets:?}: time in all modes"));
+        close(m.effort_l2, l2, &format!("{sets:?}: effort_l2"));
+        close(m.effort_l1, l1, &format!("{sets:?}: effort_l1"));
+        assert!(saturated > 10.0 * dt, "{sets:?}: the preset saturates");
+        close(
+            m.time_saturated,
+            saturated,
+            &format!("{sets:?}: time saturated"),
+        );
+        close(
+            m.saturated_fraction,
+            saturated / t_end,
+            &format!("{sets:?}: saturated fraction"),
+        );
+        let off = in_mode[Mode::Off.index()];
+        close(
+            m.active_fraction,
+            1.0 - off / t_end,
+            &format!("{sets:?}: active fraction"),
+        );
+        // Peaks over the executed and the commanded inputs.
+        let peak = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| {
+            run.samples.iter().map(f).fold(0.0, f64::max)
+        };
+        assert_eq!(m.peak_v, peak(&|x| x.input.v.abs()), "{sets:?}");
+        assert_eq!(m.peak_omega, peak(&|x| x.input.omega.abs()), "{sets:?}");
+        assert_eq!(
+            m.peak_v_commanded,
+            peak(&|x| x.commanded.v.abs()),
+            "{sets:?}"
+        );
+        assert_eq!(
+            m.peak_omega_commanded,
+            peak(&|x| x.commanded.omega.abs()),
+            "{sets:?}"
+        );
+        // A transition wherever the mode changes from one sample to the
+        // next, after t = 0 (the first command sets the mode, not a switch).
+        let changes: Vec<(f64, Mode, Mode)> = run
+            .samples
+            .windows(2)
+            .filter(|w| w[0].mode != w[1].mode)
+            .map(|w| (w[1].t, w[0].mode, w[1].mode))
+            .collect();
+        assert!(changes.len() >= 3, "{sets:?}: {} changes", changes.len());
+        let transitions: Vec<(f64, Mode, Mode)> = run
+            .transitions
+            .iter()
+            .map(|x| (x.t, x.from, x.to))
+            .collect();
+        assert_eq!(transitions, changes, "{sets:?}");
+        assert_eq!(m.switches, changes.len(), "{sets:?}");
+    }
+}
+
+fn paper(sets: &[String]) -> Scenario {
+    Scenario::from_toml_str(intertrack::scenario::PAPER_TOML, "paper", sets).unwrap()
+}
+
+/// The first t in [lo, hi] where `inside` holds, for a set entered once.
+fn bisect(inside: impl Fn(f64) -> bool, mut lo: f64, mut hi: f64) -> f64 {
+    assert!(!inside(lo) && inside(hi));
+    while hi - lo > 1e-14 {
+        let mid = 0.5 * (lo + hi);
+        if inside(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// Before the first command acts (delay 1 s) the robot holds still (or only
+/// drifts), and the error passes through the disc |ẽ| ≤ 1/ρ and out again
+/// within that one arc: neither end of the arc is inside, yet the first
+/// entry is found, to the closed form's time.
+#[test]
+fn a_first_entry_inside_one_held_arc_is_found() {
+    let rho = 50.0;
+    let common = |x0: f64, extra: &[&str]| -> Vec<String> {
+        let mut sets: Vec<String> = [
+            "set=disc",
+            "rho=50",
+            "d=0.2",
+            "theta0=0",
+            "sample_period=1",
+            "delay=1",
+            "t_end=2",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        sets.push(format!("x0={x0}"));
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        sets
+    };
+    // 1. The paper's circle sweeps past a still N placed on it at tc:
+    //    |P(t) − P(tc)| = 2·0.1·sin(|t − tc|/2).
+    let tc: f64 = 0.22;
+    let p = |t: f64| glam::DVec2::new(0.1 - 0.1 * t.cos(), 0.1 * t.sin());
+    let n0 = p(tc);
+    let s = paper(&common(n0.x - 0.2, &[&format!("y0={}", n0.y)]));
+    let entry = tc - 2.0 * (1.0 / rho / 0.2_f64).asin();
+    // 2. A still reference and N drifting through it, with a sinusoidal
+    //    part: x_N(t) = −0.08 + 0.1t + 0.09(1 − cos πt)/π.
+    let drift = [
+        "y0=0",
+        "reference=line",
+        "reference.start=[0, 0]",
+        "reference.velocity=[0, 0]",
+        "disturbance.vx=0.1",
+        "disturbance.vx_amp=0.09",
+        "disturbance.frequency=0.5",
+    ];
+    let s2 = paper(&common(-0.08 - 0.2, &drift));
+    let xn = |t: f64| {
+        -0.08 + 0.1 * t + 0.09 * (1.0 - (std::f64::consts::PI * t).cos()) / std::f64::consts::PI
+    };
+    let entry2 = bisect(|t| rho * xn(t).abs() <= 1.0, 0.0, 0.6);
+    assert!(
+        rho * xn(1.0).abs() > 1.0,
+        "leaves again before the first command"
+    );
+    for (s, want) in [(s, entry), (s2, entry2)] {
+        let c = &s.problem.controller;
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert!(c.set.g(c.rho, run.samples[0].e) > 0.0, "starts outside");
+        let got = run.metrics.first_entry.expect("enters");
+        assert!((got - want).abs() < 1e-9, "first entry {got} vs {want}");
+    }
+}
+
+/// The robot holds still for the whole run (the first command would act
+/// after t_end) with N at the paper circle's point P(tN), so
+/// |ẽ| = 0.2·|sin((t − tN)/2)|. In each case |ẽ| starts and ends below
+/// settle_tol and rises above it in between, all in one arc, and the settling
+/// time is the last downward crossing, to the closed form's time:
+/// 1. tN = 0, tol = 0.1, t_end = 7 (a whole turn): 5π/3;
+/// 2. tN = 0.5 − π, tol = 0.195, t_end = 1 (|ẽ| peaks at 0.2 at t = 0.5
+///    and ends at 0.1938): 0.5 + π − 2·asin(0.975).
+#[test]
+fn a_settling_inside_one_held_arc_is_found() {
+    let pi = std::f64::consts::PI;
+    for (t_n, tol, t_end, want) in [
+        (0.0, 0.1, 7.0, 5.0 * pi / 3.0),
+        (0.5 - pi, 0.195, 1.0, 0.5 + pi - 2.0 * 0.975_f64.asin()),
+    ] {
+        let n = glam::DVec2::new(0.1 - 0.1 * f64::cos(t_n), 0.1 * f64::sin(t_n));
+        let sets: Vec<String> = vec![
+            format!("x0={}", n.x - 0.2),
+            format!("y0={}", n.y),
+            "theta0=0".into(),
+            "d=0.2".into(),
+            // Inside Ωρ from the start: no first entry to look for.
+            "rho=1".into(),
+            "sample_period=10".into(),
+            "delay=10".into(),
+            format!("t_end={t_end}"),
+            format!("simulation.settle_tol={tol}"),
+        ];
+        let s = paper(&sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let (first, last) = (
+            run.samples[0].e.length(),
+            run.samples.last().unwrap().e.length(),
+        );
+        assert!(first < tol && last < tol, "{first} {last}");
+        assert_eq!(run.metrics.first_entry, Some(0.0));
+        let got = run.metrics.settling_time.expect("settles");
+        assert!((got - want).abs() < 1e-9, "settles at {got}, not {want}");
+    }
+}

@@ -1,0 +1,96 @@
+//! The continuous-time integrator's step budget, counters and summary
+//! fractions.
+
+use intertrack::scenario::{Scenario, PAPER_TOML};
+use intertrack::sim::{simulate, SimError};
+
+fn paper(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap()
+}
+
+/// `max_steps` counts accepted and rejected steps together, and a run that
+/// needs more stops with `TooManySteps` partway.
+#[test]
+fn the_step_budget_stops_a_run_partway() {
+    let mut s = paper(&["theta0=2"]);
+    let full = simulate(&s.problem, &s.options).unwrap();
+    let used = full.stats.accepted + full.stats.rejected;
+    assert!(used > 40, "{used} steps");
+    s.options.max_steps = used / 2;
+    match simulate(&s.problem, &s.options) {
+        Err(SimError::TooManySteps { max, t }) => {
+            assert_eq!(max, used / 2);
+            assert!(t > 0.0 && t < s.options.t_end, "stopped at {t}");
+        }
+        other => panic!("{other:?}"),
+    }
+    s.options.max_steps = used;
+    assert!(simulate(&s.problem, &s.options).is_ok());
+}
+
+/// A stiff start makes the step-size controller reject steps, and they are
+/// counted (each costs its evaluations too).
+#[test]
+fn rejected_steps_are_counted() {
+    let s = paper(&["t_end=2", "k1=1e4"]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    assert!(run.stats.rejected > 0, "{:?}", run.stats);
+    assert!(
+        run.stats.evaluations >= 6 * (run.stats.accepted + run.stats.rejected),
+        "{:?}",
+        run.stats
+    );
+}
+
+/// With saturating actuators the saturated fraction is the time saturated
+/// over the horizon, and the active fraction the time not off.
+#[test]
+fn the_summary_fractions_are_the_times_over_the_horizon() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
+    // The GRITSbot preset's limits, in continuous time (no digital section).
+    let mut s = Scenario::load(&path, &[]).unwrap();
+    s.problem.digital = None;
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let m = &run.metrics;
+    let t_end = s.options.t_end;
+    assert!(m.time_saturated > 0.1, "{m:?}");
+    assert!(
+        (m.saturated_fraction - m.time_saturated / t_end).abs() < 1e-12,
+        "{m:?}"
+    );
+    let off = m.time_in_mode[intertrack::sim::Mode::Off.index()];
+    assert!(
+        (m.active_fraction - (1.0 - off / t_end)).abs() < 1e-12,
+        "{m:?}"
+    );
+}
+
+/// The effort integrals ∫(v² + ω²) and ∫(|v| + |ω|) agree with the
+/// trapezoid rule over fine samples (the input jumps at switching instants,
+/// which costs the trapezoid about dt·jump each).
+#[test]
+fn the_effort_integrals_agree_with_the_samples() {
+    let s = paper(&["theta0=2", "t_end=5", "sample_dt=0.0005"]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let trapezoid = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| -> f64 {
+        run.samples
+            .windows(2)
+            .map(|w| 0.5 * (w[1].t - w[0].t) * (f(&w[0]) + f(&w[1])))
+            .sum()
+    };
+    let l2 = trapezoid(&|x| x.input.v.powi(2) + x.input.omega.powi(2));
+    let l1 = trapezoid(&|x| x.input.v.abs() + x.input.omega.abs());
+    let m = &run.metrics;
+    assert!(
+        (m.effort_l2 - l2).abs() < 5e-3 * l2,
+        "{} vs {l2}",
+        m.effort_l2
+    );
+    assert!(
+        (m.effort_l1 - l1).abs() < 5e-3 * l1,
+        "{} vs {l1}",
+        m.effort_l1
+    );
+}
