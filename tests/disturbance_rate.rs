@@ -1,0 +1,123 @@
+//! Sliding under a disturbance: the Filippov blend must use the error rate
+//! of (2.4) with the world-frame drift rotated into the body frame.
+//!
+//! Checked independently of the simulator's own rate: at every sample on a
+//! face of the box, the error rate computed here by hand from the sample's
+//! pose, reference and executed input (plus the drift) has no normal
+//! component, and its tangential component agrees with central differences
+//! of the sampled error.
+
+use intertrack::scenario::Scenario;
+use intertrack::sim::{simulate, Mode, Run};
+
+const D: f64 = 0.2;
+const RHO: f64 = 9.8;
+const DT: f64 = 0.001;
+
+/// (vx, vy, omega, vx_amp, vy_amp, frequency)
+type Drift = [f64; 6];
+
+fn sliding_with(drift: Drift) -> Run {
+    let keys = ["vx", "vy", "omega", "vx_amp", "vy_amp", "frequency"];
+    let sets: Vec<String> = keys
+        .iter()
+        .zip(drift)
+        .map(|(k, v)| format!("disturbance.{k}={v}"))
+        .chain(["t_end=2".to_string(), "sample_dt=0.001".to_string()])
+        .collect();
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+    let s = Scenario::load(&path, &sets).unwrap();
+    assert_eq!(s.problem.robot.d, D);
+    assert_eq!(s.problem.controller.rho, RHO);
+    simulate(&s.problem, &s.options).unwrap()
+}
+
+/// ė of (2.4) at a sample, by hand: ẽ = R(θ)ᵀ(P − N) with ṗ of the paper's
+/// reference p(t) = (0.1 − 0.1 cos t, 0.1 sin t), the executed (v, ω), the
+/// drift's turn rate added to ω and its velocity rotated into the body frame.
+fn error_rate_by_hand(t: f64, theta: f64, e: [f64; 2], v: f64, w: f64, drift: Drift) -> [f64; 2] {
+    let [vx, vy, om, ax, ay, f] = drift;
+    let s = if f == 0.0 {
+        0.0
+    } else {
+        (std::f64::consts::TAU * f * t).sin()
+    };
+    let (dx, dy) = (vx + ax * s, vy + ay * s);
+    let (pdx, pdy) = (0.1 * t.sin(), 0.1 * t.cos());
+    let (sn, cs) = theta.sin_cos();
+    let (h1, h2) = (cs * pdx + sn * pdy, -sn * pdx + cs * pdy);
+    let (bx, by) = (cs * dx + sn * dy, -sn * dx + cs * dy);
+    let turn = w + om;
+    [-v + turn * e[1] + h1 - bx, -(D + e[0]) * turn + h2 - by]
+}
+
+/// The body-frame error from the sample's points, not its `e` field.
+fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
+    let (sn, cs) = s.theta.sin_cos();
+    let (ex, ey) = (s.p.x - s.n.x, s.p.y - s.n.y);
+    [cs * ex + sn * ey, -sn * ex + cs * ey]
+}
+
+/// Largest |normal rate| and |tangential rate − central difference| over the
+/// sliding samples, and how many samples slid.
+fn check(drift: Drift) -> (f64, f64, usize) {
+    let run = sliding_with(drift);
+    let samples = &run.samples;
+    let (mut normal, mut tangential, mut count) = (0.0f64, 0.0f64, 0);
+    for i in 1..samples.len() - 1 {
+        let s = &samples[i];
+        if s.mode != Mode::Sliding {
+            continue;
+        }
+        count += 1;
+        assert!((s.t - i as f64 * DT).abs() < 1e-12);
+        let e = error_of(s);
+        let axis = if (RHO * e[0].abs() - 1.0).abs() < 1e-9 {
+            0
+        } else {
+            assert!(
+                (RHO * e[1].abs() - 1.0).abs() < 1e-9,
+                "t={}: e={e:?} off the faces",
+                s.t
+            );
+            1
+        };
+        let rate = error_rate_by_hand(s.t, s.theta, e, s.input.v, s.input.omega, drift);
+        normal = normal.max(rate[axis].abs());
+        if samples[i - 1].mode == Mode::Sliding && samples[i + 1].mode == Mode::Sliding {
+            let (a, b) = (error_of(&samples[i - 1]), error_of(&samples[i + 1]));
+            let other = 1 - axis;
+            let fd = (b[other] - a[other]) / (2.0 * DT);
+            tangential = tangential.max((fd - rate[other]).abs());
+        }
+    }
+    (normal, tangential, count)
+}
+
+fn assert_slides_with_the_rotated_drift(drift: Drift) {
+    let (normal, tangential, count) = check(drift);
+    eprintln!("drift {drift:?}: {count} sliding samples, |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}");
+    assert!(
+        count >= 100,
+        "drift {drift:?}: only {count} sliding samples"
+    );
+    assert!(
+        normal < 1e-9,
+        "drift {drift:?}: normal rate {normal:e} on the face"
+    );
+    assert!(
+        tangential < 1e-4,
+        "drift {drift:?}: tangential rate off by {tangential:e}"
+    );
+}
+
+#[test]
+fn sliding_under_a_constant_drift_stays_on_the_face_with_the_rotated_drift() {
+    assert_slides_with_the_rotated_drift([-0.002, 0.002, 0.01, 0.0, 0.0, 0.0]);
+}
+
+#[test]
+fn sliding_under_a_sinusoidal_drift_stays_on_the_face_with_the_rotated_drift() {
+    assert_slides_with_the_rotated_drift([0.0, 0.0, 0.0, -0.003, 0.002, 0.3]);
+}
