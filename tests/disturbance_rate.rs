@@ -13,6 +13,8 @@ use intertrack::sim::{simulate, Mode, Run};
 const D: f64 = 0.2;
 const RHO: f64 = 9.8;
 const DT: f64 = 0.001;
+const PERIOD: f64 = 0.1;
+const WIDTH: f64 = 0.07;
 
 /// (vx, vy, omega, vx_amp, vy_amp, frequency)
 type Drift = [f64; 6];
@@ -23,13 +25,14 @@ fn sliding_with(drift: Drift) -> Run {
         .iter()
         .zip(drift)
         .map(|(k, v)| format!("disturbance.{k}={v}"))
-        .chain(["t_end=2".to_string(), "sample_dt=0.001".to_string()])
+        .chain(["t_end=6".to_string(), "sample_dt=0.001".to_string()])
         .collect();
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
     let s = Scenario::load(&path, &sets).unwrap();
     assert_eq!(s.problem.robot.d, D);
     assert_eq!(s.problem.controller.rho, RHO);
+    assert_eq!(s.problem.schedule.width(0), WIDTH);
     simulate(&s.problem, &s.options).unwrap()
 }
 
@@ -59,18 +62,26 @@ fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
     [cs * ex + sn * ey, -sn * ex + cs * ey]
 }
 
+/// Whether kT or kT + Δ (T = 0.1 s, Δ = 0.07 s in sliding.toml) lies within
+/// one sample of t: the outside law jumps there, and ė with it.
+fn near_a_switching_instant(t: f64) -> bool {
+    let phase = t - (t / PERIOD).floor() * PERIOD;
+    [0.0, WIDTH, PERIOD]
+        .iter()
+        .any(|&s| (phase - s).abs() <= DT * 1.001)
+}
+
 /// Largest |normal rate| and |tangential rate − central difference| over the
-/// sliding samples, and how many samples slid.
-fn check(drift: Drift) -> (f64, f64, usize) {
+/// sliding samples, and how many samples slid on an x-face and a y-face.
+fn check(drift: Drift) -> (f64, f64, [usize; 2]) {
     let run = sliding_with(drift);
     let samples = &run.samples;
-    let (mut normal, mut tangential, mut count) = (0.0f64, 0.0f64, 0);
+    let (mut normal, mut tangential, mut count) = (0.0f64, 0.0f64, [0; 2]);
     for i in 1..samples.len() - 1 {
         let s = &samples[i];
         if s.mode != Mode::Sliding {
             continue;
         }
-        count += 1;
         assert!((s.t - i as f64 * DT).abs() < 1e-12);
         let e = error_of(s);
         let axis = if (RHO * e[0].abs() - 1.0).abs() < 1e-9 {
@@ -83,10 +94,17 @@ fn check(drift: Drift) -> (f64, f64, usize) {
             );
             1
         };
+        count[axis] += 1;
         let rate = error_rate_by_hand(s.t, s.theta, e, s.input.v, s.input.omega, drift);
         normal = normal.max(rate[axis].abs());
-        if samples[i - 1].mode == Mode::Sliding && samples[i + 1].mode == Mode::Sliding {
-            let (a, b) = (error_of(&samples[i - 1]), error_of(&samples[i + 1]));
+        let (a, b) = (error_of(&samples[i - 1]), error_of(&samples[i + 1]));
+        let same_face = |e: [f64; 2]| (RHO * e[axis].abs() - 1.0).abs() < 1e-9;
+        if samples[i - 1].mode == Mode::Sliding
+            && samples[i + 1].mode == Mode::Sliding
+            && same_face(a)
+            && same_face(b)
+            && !near_a_switching_instant(s.t)
+        {
             let other = 1 - axis;
             let fd = (b[other] - a[other]) / (2.0 * DT);
             tangential = tangential.max((fd - rate[other]).abs());
@@ -97,27 +115,29 @@ fn check(drift: Drift) -> (f64, f64, usize) {
 
 fn assert_slides_with_the_rotated_drift(drift: Drift) {
     let (normal, tangential, count) = check(drift);
-    eprintln!("drift {drift:?}: {count} sliding samples, |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}");
+    eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}");
+    // Both kinds of face: the normal rate of an x-face reads the body x
+    // component of the drift, that of a y-face its body y component.
     assert!(
-        count >= 100,
-        "drift {drift:?}: only {count} sliding samples"
+        count.iter().all(|&c| c >= 100),
+        "drift {drift:?}: only {count:?} sliding samples (x-, y-face)"
     );
     assert!(
         normal < 1e-9,
         "drift {drift:?}: normal rate {normal:e} on the face"
     );
     assert!(
-        tangential < 1e-4,
+        tangential < 1e-5,
         "drift {drift:?}: tangential rate off by {tangential:e}"
     );
 }
 
 #[test]
 fn sliding_under_a_constant_drift_stays_on_the_face_with_the_rotated_drift() {
-    assert_slides_with_the_rotated_drift([-0.002, 0.002, 0.01, 0.0, 0.0, 0.0]);
+    assert_slides_with_the_rotated_drift([-0.02, 0.01, 0.01, 0.0, 0.0, 0.0]);
 }
 
 #[test]
 fn sliding_under_a_sinusoidal_drift_stays_on_the_face_with_the_rotated_drift() {
-    assert_slides_with_the_rotated_drift([0.0, 0.0, 0.0, -0.003, 0.002, 0.3]);
+    assert_slides_with_the_rotated_drift([0.0, 0.0, 0.0, -0.03, 0.015, 0.1]);
 }
