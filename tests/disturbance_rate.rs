@@ -14,6 +14,8 @@ const D: f64 = 0.2;
 const RHO: f64 = 9.8;
 const DT: f64 = 0.001;
 const PERIOD: f64 = 0.1;
+const K1: f64 = 0.2;
+const K2: f64 = 1.0;
 const WIDTH: f64 = 0.07;
 
 /// (vx, vy, omega, vx_amp, vy_amp, frequency)
@@ -32,6 +34,7 @@ fn sliding_with(drift: Drift) -> Run {
     let s = Scenario::load(&path, &sets).unwrap();
     assert_eq!(s.problem.robot.d, D);
     assert_eq!(s.problem.controller.rho, RHO);
+    assert_eq!((s.problem.controller.k1, s.problem.controller.k2), (K1, K2));
     assert_eq!(s.problem.schedule.width(0), WIDTH);
     simulate(&s.problem, &s.options).unwrap()
 }
@@ -62,6 +65,33 @@ fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
     [cs * ex + sn * ey, -sn * ex + cs * ey]
 }
 
+/// How far the executed (v, ω) lies from the segment between the inside law
+/// (3.1) and the outside law of the phase at t: gains k/Δ on [kT, kT + Δ),
+/// no input on [kT + Δ, (k+1)T) (0 where t is within 1e-9 s of a switch).
+fn off_the_blend(t: f64, theta: f64, e: [f64; 2], v: f64, w: f64) -> f64 {
+    let phase = t - (t / PERIOD).floor() * PERIOD;
+    if [0.0, WIDTH, PERIOD]
+        .iter()
+        .any(|&s| (phase - s).abs() < 1e-9)
+    {
+        return 0.0;
+    }
+    let (pdx, pdy) = (0.1 * t.sin(), 0.1 * t.cos());
+    let (sn, cs) = theta.sin_cos();
+    let (h1, h2) = (cs * pdx + sn * pdy, -sn * pdx + cs * pdy);
+    let law = |a: f64, b: f64| (a * e[0] + h1, b * e[1] + h2 / D);
+    let u_in = law(K1, K2);
+    let u_out = if phase < WIDTH {
+        law(K1 / WIDTH, K2 / WIDTH)
+    } else {
+        (0.0, 0.0)
+    };
+    // α from v, then ω must follow (the two laws differ in v here).
+    let alpha = (v - u_in.0) / (u_out.0 - u_in.0);
+    let w_blend = u_in.1 + alpha * (u_out.1 - u_in.1);
+    (w - w_blend).abs().max((-alpha).max(alpha - 1.0).max(0.0))
+}
+
 /// Whether kT or kT + Δ (T = 0.1 s, Δ = 0.07 s in sliding.toml) lies within
 /// one sample of t: the outside law jumps there, and ė with it.
 fn near_a_switching_instant(t: f64) -> bool {
@@ -71,12 +101,13 @@ fn near_a_switching_instant(t: f64) -> bool {
         .any(|&s| (phase - s).abs() <= DT * 1.001)
 }
 
-/// Largest |normal rate| and |tangential rate − central difference| over the
-/// sliding samples, and how many samples slid on an x-face and a y-face.
-fn check(drift: Drift) -> (f64, f64, [usize; 2]) {
+/// Largest |normal rate|, |tangential rate − central difference| and
+/// distance from the segment of the two laws' inputs over the sliding
+/// samples, and how many samples slid on an x-face and a y-face.
+fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
     let run = sliding_with(drift);
     let samples = &run.samples;
-    let (mut normal, mut tangential, mut count) = (0.0f64, 0.0f64, [0; 2]);
+    let (mut normal, mut tangential, mut blend, mut count) = (0.0f64, 0.0f64, 0.0f64, [0; 2]);
     for i in 1..samples.len() - 1 {
         let s = &samples[i];
         if s.mode != Mode::Sliding {
@@ -95,6 +126,7 @@ fn check(drift: Drift) -> (f64, f64, [usize; 2]) {
             1
         };
         count[axis] += 1;
+        blend = blend.max(off_the_blend(s.t, s.theta, e, s.input.v, s.input.omega));
         let rate = error_rate_by_hand(s.t, s.theta, e, s.input.v, s.input.omega, drift);
         normal = normal.max(rate[axis].abs());
         let (a, b) = (error_of(&samples[i - 1]), error_of(&samples[i + 1]));
@@ -110,17 +142,21 @@ fn check(drift: Drift) -> (f64, f64, [usize; 2]) {
             tangential = tangential.max((fd - rate[other]).abs());
         }
     }
-    (normal, tangential, count)
+    (normal, tangential, blend, count)
 }
 
 fn assert_slides_with_the_rotated_drift(drift: Drift) {
-    let (normal, tangential, count) = check(drift);
-    eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}");
+    let (normal, tangential, blend, count) = check(drift);
+    eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}, off the blend ≤ {blend:.2e}");
     // Both kinds of face: the normal rate of an x-face reads the body x
     // component of the drift, that of a y-face its body y component.
     assert!(
         count.iter().all(|&c| c >= 100),
         "drift {drift:?}: only {count:?} sliding samples (x-, y-face)"
+    );
+    assert!(
+        blend < 1e-9,
+        "drift {drift:?}: input {blend:e} off the two laws' segment"
     );
     assert!(
         normal < 1e-9,
