@@ -65,6 +65,36 @@ fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
     [cs * ex + sn * ey, -sn * ex + cs * ey]
 }
 
+/// How far the executed (v, ω) of a sample not sliding lies from its mode's
+/// law: (3.1) inside, gains k/Δ on, none off (0 within 1e-9 s of a switch).
+fn off_the_law(s: &intertrack::sim::Sample) -> f64 {
+    let phase = s.t - (s.t / PERIOD).floor() * PERIOD;
+    if [0.0, WIDTH, PERIOD]
+        .iter()
+        .any(|&p| (phase - p).abs() < 1e-9)
+    {
+        return 0.0;
+    }
+    let e = error_of(s);
+    let (pdx, pdy) = (0.1 * s.t.sin(), 0.1 * s.t.cos());
+    let (sn, cs) = s.theta.sin_cos();
+    let (h1, h2) = (cs * pdx + sn * pdy, -sn * pdx + cs * pdy);
+    let law = |a: f64, b: f64| (a * e[0] + h1, b * e[1] + h2 / D);
+    let (v, w) = match s.mode {
+        Mode::Inside => law(K1, K2),
+        Mode::On => {
+            assert!(phase < WIDTH, "t={}: on in a rest interval", s.t);
+            law(K1 / WIDTH, K2 / WIDTH)
+        }
+        Mode::Off => {
+            assert!(phase > WIDTH, "t={}: off in a control interval", s.t);
+            (0.0, 0.0)
+        }
+        Mode::Sliding => unreachable!(),
+    };
+    (s.input.v - v).abs().max((s.input.omega - w).abs())
+}
+
 /// How far the executed (v, ω) lies from the segment between the inside law
 /// (3.1) and the outside law of the phase at t: gains k/Δ on [kT, kT + Δ),
 /// no input on [kT + Δ, (k+1)T) (0 where t is within 1e-9 s of a switch).
@@ -101,16 +131,19 @@ fn near_a_switching_instant(t: f64) -> bool {
         .any(|&s| (phase - s).abs() <= DT * 1.001)
 }
 
-/// Largest |normal rate|, |tangential rate − central difference| and
-/// distance from the segment of the two laws' inputs over the sliding
-/// samples, and how many samples slid on an x-face and a y-face.
+/// Largest |normal rate| and |tangential rate − central difference| over the
+/// sliding samples, the largest distance of any sample's input from its
+/// mode's law (for sliding, the segment of the two laws' inputs), and how
+/// many samples slid on an x-face and a y-face.
 fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
     let run = sliding_with(drift);
     let samples = &run.samples;
-    let (mut normal, mut tangential, mut blend, mut count) = (0.0f64, 0.0f64, 0.0f64, [0; 2]);
+    let (mut normal, mut tangential, mut blend, mut law, mut count) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, [0; 2]);
     for i in 1..samples.len() - 1 {
         let s = &samples[i];
         if s.mode != Mode::Sliding {
+            law = law.max(off_the_law(s));
             continue;
         }
         assert!((s.t - i as f64 * DT).abs() < 1e-12);
@@ -142,12 +175,12 @@ fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
             tangential = tangential.max((fd - rate[other]).abs());
         }
     }
-    (normal, tangential, blend, count)
+    (normal, tangential, blend.max(law), count)
 }
 
 fn assert_slides_with_the_rotated_drift(drift: Drift) {
     let (normal, tangential, blend, count) = check(drift);
-    eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}, off the blend ≤ {blend:.2e}");
+    eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}, input off its law ≤ {blend:.2e}");
     // Both kinds of face: the normal rate of an x-face reads the body x
     // component of the drift, that of a y-face its body y component.
     assert!(
@@ -156,7 +189,7 @@ fn assert_slides_with_the_rotated_drift(drift: Drift) {
     );
     assert!(
         blend < 1e-9,
-        "drift {drift:?}: input {blend:e} off the two laws' segment"
+        "drift {drift:?}: input {blend:e} off its mode's law"
     );
     assert!(
         normal < 1e-9,
