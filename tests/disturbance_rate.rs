@@ -137,6 +137,18 @@ fn near_a_switching_instant(t: f64) -> bool {
 /// many samples slid on an x-face and a y-face.
 fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
     let run = sliding_with(drift);
+    // No mode is visited for zero time: at a switching instant met while
+    // sliding, a face that stays attractive keeps the state sliding.
+    for w in run.transitions.windows(2) {
+        assert!(
+            w[1].t - w[0].t > 1e-9,
+            "drift {drift:?}: {:?} → {:?} → {:?} at t = {}",
+            w[0].from,
+            w[0].to,
+            w[1].to,
+            w[0].t
+        );
+    }
     let samples = &run.samples;
     let (mut normal, mut tangential, mut blend, mut law, mut count) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, [0; 2]);
