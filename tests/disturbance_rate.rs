@@ -5,7 +5,8 @@
 //! face of the box, the error rate computed here by hand from the sample's
 //! pose, reference and executed input (plus the drift) has no normal
 //! component, and its tangential component agrees with central differences
-//! of the sampled error.
+//! of the sampled error. Every sample's input is its mode's law (for
+//! sliding, a point between the two laws), and no mode lasts zero time.
 
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, Mode, Run};
