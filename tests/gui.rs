@@ -716,27 +716,19 @@ fn redrawing_only_the_damage_gives_the_whole_window() {
         let scene_changed = [0, 5, 8, 12].contains(&step);
         if scene_changed {
             let grey = 0.1 * f64::from(step % 7);
-            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: None,
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: &scene.view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color {
-                            r: grey,
-                            g: 0.5,
-                            b: 1.0 - grey,
-                            a: 1.0,
-                        }),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
+            let clear = wgpu::Color {
+                r: grey,
+                g: 0.5,
+                b: 1.0 - grey,
+                a: 1.0,
+            };
+            let pass = intertrack::render::begin_pass(
+                &mut encoder,
+                "scene",
+                &scene.view,
+                None,
+                wgpu::LoadOp::Clear(clear),
+            );
             drop(pass);
         }
         let input = egui::RawInput {
@@ -792,24 +784,13 @@ fn redrawing_only_the_damage_gives_the_whole_window() {
         canvas.paint(&mut encoder, &egui_renderer, &mut jobs, &screen, &damage);
         canvas.copy_to(&mut encoder, &shown.texture);
         {
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: None,
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: &whole.view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(clear),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
+            let mut pass = intertrack::render::begin_pass(
+                &mut encoder,
+                "whole window",
+                &whole.view,
+                None,
+                wgpu::LoadOp::Clear(clear),
+            );
             egui_renderer.render(&mut pass, &jobs, &screen);
         }
         queue.submit(extra.into_iter().chain([encoder.finish()]));

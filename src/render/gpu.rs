@@ -136,6 +136,40 @@ impl GrowBuffer {
     }
 }
 
+/// A render pass of one colour attachment (`resolve_target`: the MSAA
+/// resolve), stored unless it is resolved. Every pass of the renderer, the
+/// heatmap and the app's window begins here.
+pub fn begin_pass(
+    encoder: &mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    resolve_target: Option<&wgpu::TextureView>,
+    load: wgpu::LoadOp<wgpu::Color>,
+) -> wgpu::RenderPass<'static> {
+    encoder
+        .begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load,
+                    store: if resolve_target.is_some() {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        })
+        .forget_lifetime()
+}
+
 /// Usage of buffers of [`LinePoint`]s: vertex input, and storage (read by
 /// the pulled line path) where the device has storage buffers at all.
 pub fn line_buffer_usage(device: &wgpu::Device) -> wgpu::BufferUsages {

@@ -61,6 +61,7 @@ pub mod snapshot;
 pub mod theme;
 
 mod gpu;
+pub use gpu::begin_pass;
 mod overlay;
 mod renderer;
 

@@ -163,28 +163,12 @@ impl Canvas {
             Which::Main => &self.view,
             Which::Blank => &self.blank_view,
         };
-        encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("egui"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: if clear {
-                            wgpu::LoadOp::Clear(self.clear)
-                        } else {
-                            wgpu::LoadOp::Load
-                        },
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime()
+        let load = if clear {
+            wgpu::LoadOp::Clear(self.clear)
+        } else {
+            wgpu::LoadOp::Load
+        };
+        crate::render::begin_pass(encoder, "egui", view, None, load)
     }
 
     /// Records a copy of the canvas into `target` (the surface texture, or a

@@ -231,24 +231,13 @@ impl HeatmapRenderer {
         target: &wgpu::TextureView,
     ) -> Vec<wgpu::CommandBuffer> {
         let extra = self.overlay.update_buffers(device, queue, encoder);
-        let mut pass = encoder
-            .begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("intertrack heatmap"),
-                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                    view: target,
-                    depth_slice: None,
-                    resolve_target: None,
-                    ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(self.clear),
-                        store: wgpu::StoreOp::Store,
-                    },
-                })],
-                depth_stencil_attachment: None,
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            })
-            .forget_lifetime();
+        let mut pass = crate::render::begin_pass(
+            encoder,
+            "intertrack heatmap",
+            target,
+            None,
+            wgpu::LoadOp::Clear(self.clear),
+        );
         self.overlay.render(&mut pass);
         drop(pass);
         extra

@@ -2,6 +2,7 @@
 
 use super::background::BackgroundUse;
 use super::*;
+use crate::render::begin_pass;
 
 impl Renderer {
     pub(super) fn ensure_msaa(&mut self, device: &wgpu::Device) {
@@ -52,28 +53,12 @@ impl Renderer {
                 continue;
             };
             let draws = self.draws.iter().filter(|d| d.target == Some(slot));
-            let mut pass = encoder
-                .begin_render_pass(&wgpu::RenderPassDescriptor {
-                    label: Some("intertrack trail cache"),
-                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                        view: cache_view,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: if cache.clear {
-                                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
-                            } else {
-                                wgpu::LoadOp::Load
-                            },
-                            store: wgpu::StoreOp::Store,
-                        },
-                    })],
-                    depth_stencil_attachment: None,
-                    timestamp_writes: None,
-                    occlusion_query_set: None,
-                    multiview_mask: None,
-                })
-                .forget_lifetime();
+            let load = if cache.clear {
+                wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT)
+            } else {
+                wgpu::LoadOp::Load
+            };
+            let mut pass = begin_pass(encoder, "intertrack trail cache", cache_view, None, load);
             pass.set_viewport(0.0, 0.0, size[0] as f32, size[1] as f32, 0.0, 1.0);
             pass.set_scissor_rect(0, 0, size[0], size[1]);
             let pipeline = self
@@ -314,39 +299,6 @@ fn pieces(first: u64, last: u64) -> impl Iterator<Item = (u64, u64)> {
     (first..last)
         .step_by(SEGMENTS_PER_DRAW as usize)
         .map(move |from| (from, (from + SEGMENTS_PER_DRAW).min(last)))
-}
-
-/// A render pass of one colour attachment (`resolve_target`: the MSAA
-/// resolve), stored unless it is resolved.
-fn begin_pass(
-    encoder: &mut wgpu::CommandEncoder,
-    label: &str,
-    view: &wgpu::TextureView,
-    resolve_target: Option<&wgpu::TextureView>,
-    load: wgpu::LoadOp<wgpu::Color>,
-) -> wgpu::RenderPass<'static> {
-    encoder
-        .begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some(label),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target,
-                ops: wgpu::Operations {
-                    load,
-                    store: if resolve_target.is_some() {
-                        wgpu::StoreOp::Discard
-                    } else {
-                        wgpu::StoreOp::Store
-                    },
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        })
-        .forget_lifetime()
 }
 
 #[cfg(test)]
