@@ -2,6 +2,8 @@
 //! Rust, and the real egui panels driven by egui_kittest (pointer drags on
 //! the real sliders).
 
+mod common;
+use common::kittest::drag;
 use egui::accesskit::Role;
 use egui::{Pos2, Vec2};
 use egui_kittest::kittest::Queryable;
@@ -20,33 +22,7 @@ fn intermittent() -> Model {
 }
 
 fn harness(model: Model) -> Harness<'static, Model> {
-    Harness::builder()
-        .with_size(Vec2::new(1280.0, 800.0))
-        .build_ui_state(
-            |ui, model: &mut Model| {
-                let scene = SceneImage {
-                    texture: None,
-                    size_px: [1, 1],
-                };
-                let _ = panels::show(ui, model, scene);
-            },
-            model,
-        )
-}
-
-/// Presses at `from`, moves to `to` in a few steps, releases.
-fn drag(h: &mut Harness<'_, Model>, from: Pos2, to: Pos2) {
-    h.hover_at(from);
-    h.step();
-    h.drag_at(from);
-    h.step();
-    for k in 1..=4 {
-        h.hover_at(from + (to - from) * (k as f32 / 4.0));
-        h.step();
-    }
-    h.drop_at(to);
-    h.step();
-    h.step();
+    common::kittest::panels_harness(model, 1280.0, 800.0)
 }
 
 fn n_path(model: &Model) -> Vec<[f64; 2]> {

@@ -2,15 +2,16 @@
 //! model's problem, the metrics follow, and the Monte Carlo band arrives
 //! from the background without blocking an edit.
 
+mod common;
+use common::kittest::drag;
 use std::time::{Duration, Instant};
 
 use egui::accesskit::Role;
-use egui::{Pos2, Vec2};
+use egui::Vec2;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use intertrack::montecarlo::{self, Config, Progress};
 use intertrack::ui::model::Model;
-use intertrack::ui::panels::{self, SceneImage};
 
 fn gritsbot() -> Model {
     let mut model = Model::new(intertrack::scenario::Scenario::paper());
@@ -20,32 +21,7 @@ fn gritsbot() -> Model {
 
 /// A tall window, so that the whole parameters panel is on screen.
 fn harness(model: Model) -> Harness<'static, Model> {
-    Harness::builder()
-        .with_size(Vec2::new(1280.0, 1600.0))
-        .build_ui_state(
-            |ui, model: &mut Model| {
-                let scene = SceneImage {
-                    texture: None,
-                    size_px: [1, 1],
-                };
-                let _ = panels::show(ui, model, scene);
-            },
-            model,
-        )
-}
-
-fn drag(h: &mut Harness<'_, Model>, from: Pos2, to: Pos2) {
-    h.hover_at(from);
-    h.step();
-    h.drag_at(from);
-    h.step();
-    for k in 1..=4 {
-        h.hover_at(from + (to - from) * (k as f32 / 4.0));
-        h.step();
-    }
-    h.drop_at(to);
-    h.step();
-    h.step();
+    common::kittest::panels_harness(model, 1280.0, 1600.0)
 }
 
 fn time_saturated(model: &Model) -> f64 {
