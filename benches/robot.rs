@@ -4,21 +4,14 @@
 //! `cargo bench --bench robot`; criterion reports medians.
 
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, simulate_into, NoSamples};
 
+/// A shipped scenario (`assets/scenarios/NAME.toml`) with `--set` overrides.
 fn load(name: &str, sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/scenarios")
-        .join(name);
-    match Scenario::load(&path, &sets) {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    }
+    Scenario::shipped(name, sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
 const GRITS_LIMITS: [&str; 5] = [
@@ -32,7 +25,7 @@ const GRITS_LIMITS: [&str; 5] = [
 fn runs(c: &mut Criterion) {
     let mut group = c.benchmark_group("robot_20s");
     // The preset as shipped: 20 s, 607 commands, 2001 samples.
-    let grits = load("gritsbot.toml", &[]);
+    let grits = load("gritsbot", &[]);
     group.bench_function("gritsbot_digital", |b| {
         b.iter(|| simulate(black_box(&grits.problem), black_box(&grits.options)))
     });
@@ -47,7 +40,7 @@ fn runs(c: &mut Criterion) {
         })
     });
     let noisy = load(
-        "gritsbot.toml",
+        "gritsbot",
         &[
             "delay=0.01",
             "digital.noise_position=0.002",
@@ -59,11 +52,11 @@ fn runs(c: &mut Criterion) {
     });
     // Continuous time: the ideal robot and the same with the GRITSbot's
     // limits (saturation events located).
-    let ideal = load("sliding.toml", &[]);
+    let ideal = load("sliding", &[]);
     group.bench_function("continuous_ideal", |b| {
         b.iter(|| simulate(black_box(&ideal.problem), black_box(&ideal.options)))
     });
-    let limited = load("sliding.toml", &GRITS_LIMITS);
+    let limited = load("sliding", &GRITS_LIMITS);
     group.bench_function("continuous_saturated", |b| {
         b.iter(|| simulate(black_box(&limited.problem), black_box(&limited.options)))
     });

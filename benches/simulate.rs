@@ -3,38 +3,27 @@
 //! `cargo bench --bench simulate`; criterion reports medians.
 
 use std::hint::black_box;
-use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use intertrack::output::{self, CsvWriter};
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, simulate_into, SampleSink};
 
+/// A shipped scenario (`assets/scenarios/NAME.toml`) with `--set` overrides.
 fn load(name: &str, sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/scenarios")
-        .join(name);
-    match Scenario::load(&path, &sets) {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    }
+    Scenario::shipped(name, sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn runs(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate_20s");
     for (label, file, sets) in [
-        ("paper_as_stated", "paper.toml", &[][..]),
-        ("paper_theta0_2_sliding", "sliding.toml", &[][..]),
-        (
-            "intermittent_far_start",
-            "intermittent.toml",
-            &["t_end=20"][..],
-        ),
-        ("aperiodic_random", "aperiodic.toml", &["t_end=20"][..]),
+        ("paper_as_stated", "paper", &[][..]),
+        ("paper_theta0_2_sliding", "sliding", &[][..]),
+        ("intermittent_far_start", "intermittent", &["t_end=20"][..]),
+        ("aperiodic_random", "aperiodic", &["t_end=20"][..]),
         (
             "stiff_width_1e-4",
-            "intermittent.toml",
+            "intermittent",
             &["t_end=20", "width=1e-4"][..],
         ),
     ] {
@@ -48,7 +37,7 @@ fn runs(c: &mut Criterion) {
     // The `intertrack simulate` pipeline over 200 s at dt = 0.01: simulation
     // plus CSV formatting of 20 001 rows streamed to a writer (the process
     // start and the file are left to hyperfine, see the README).
-    let s = load("sliding.toml", &["t_end=200", "sample_dt=0.01"]);
+    let s = load("sliding", &["t_end=200", "sample_dt=0.01"]);
     c.bench_function("pipeline_200s_dt0.01_csv", |b| {
         b.iter(|| {
             let mut csv = CsvWriter::new(std::io::sink());

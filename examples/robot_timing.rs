@@ -4,21 +4,14 @@
 //!
 //! `cargo run --release --example robot_timing [ROUNDS]`
 
-use std::path::Path;
 use std::time::Instant;
 
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, simulate_into, NoSamples};
 
+/// A shipped scenario (`assets/scenarios/NAME.toml`) with `--set` overrides.
 fn load(name: &str, sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/scenarios")
-        .join(name);
-    match Scenario::load(&path, &sets) {
-        Ok(s) => s,
-        Err(e) => panic!("{e}"),
-    }
+    Scenario::shipped(name, sets).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn main() {
@@ -36,24 +29,20 @@ fn main() {
     let cases: Vec<(&str, Scenario, bool)> = vec![
         (
             "continuous, ideal (sliding.toml)",
-            load("sliding.toml", &[]),
+            load("sliding", &[]),
             true,
         ),
         (
             "continuous, GRITSbot limits",
-            load("sliding.toml", &limits),
+            load("sliding", &limits),
             true,
         ),
-        ("gritsbot.toml, samples", load("gritsbot.toml", &[]), true),
-        (
-            "gritsbot.toml, no samples",
-            load("gritsbot.toml", &[]),
-            false,
-        ),
+        ("gritsbot.toml, samples", load("gritsbot", &[]), true),
+        ("gritsbot.toml, no samples", load("gritsbot", &[]), false),
         (
             "gritsbot.toml + delay + noise, samples",
             load(
-                "gritsbot.toml",
+                "gritsbot",
                 &[
                     "delay=0.01",
                     "digital.noise_position=0.002",

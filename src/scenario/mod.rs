@@ -30,6 +30,49 @@ use crate::sim::{Problem, SimOptions};
 /// The paper's example, shipped as `assets/scenarios/paper.toml`.
 pub const PAPER_TOML: &str = include_str!("../../assets/scenarios/paper.toml");
 
+/// The scenarios shipped in `assets/scenarios`, embedded in the binary:
+/// (name, TOML text). [`Scenario::shipped`] loads one by name.
+pub const SHIPPED: [(&str, &str); 11] = [
+    ("paper", PAPER_TOML),
+    (
+        "intermittent",
+        include_str!("../../assets/scenarios/intermittent.toml"),
+    ),
+    (
+        "sliding",
+        include_str!("../../assets/scenarios/sliding.toml"),
+    ),
+    (
+        "aperiodic",
+        include_str!("../../assets/scenarios/aperiodic.toml"),
+    ),
+    (
+        "theorem-fails",
+        include_str!("../../assets/scenarios/theorem-fails.toml"),
+    ),
+    (
+        "printed-only",
+        include_str!("../../assets/scenarios/printed-only.toml"),
+    ),
+    ("disc", include_str!("../../assets/scenarios/disc.toml")),
+    (
+        "figure-eight",
+        include_str!("../../assets/scenarios/figure-eight.toml"),
+    ),
+    (
+        "continuous",
+        include_str!("../../assets/scenarios/continuous.toml"),
+    ),
+    (
+        "gritsbot",
+        include_str!("../../assets/scenarios/gritsbot.toml"),
+    ),
+    (
+        "turtlebot3",
+        include_str!("../../assets/scenarios/turtlebot3.toml"),
+    ),
+];
+
 /// Path of the default scenario, relative to the repository root.
 pub const DEFAULT_SCENARIO: &str = "assets/scenarios/paper.toml";
 
@@ -82,6 +125,14 @@ pub enum ScenarioError {
         rule: String,
     },
     /// A `--set` argument is not of the form KEY=VALUE or names an unknown key.
+    /// No shipped scenario has that name.
+    #[error("no shipped scenario is called `{name}`; shipped: {known}")]
+    UnknownShipped {
+        /// The name asked for.
+        name: String,
+        /// The shipped names, comma-separated.
+        known: String,
+    },
     #[error("--set {arg}: {reason}")]
     BadSet {
         /// The argument as given.
@@ -105,6 +156,26 @@ impl Scenario {
             // The shipped file is checked by the test suite.
             Err(e) => panic!("the built-in paper scenario is invalid: {e}"),
         }
+    }
+
+    /// One of the [`SHIPPED`] scenarios by name, with `--set` overrides.
+    ///
+    /// ```
+    /// use intertrack::scenario::Scenario;
+    /// let s = Scenario::shipped("gritsbot", &["t_end=5"]).unwrap();
+    /// assert!(s.problem.actuators.is_some());
+    /// assert!(Scenario::shipped("nope", &[]).is_err());
+    /// ```
+    pub fn shipped(name: &str, sets: &[&str]) -> Result<Scenario, ScenarioError> {
+        let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name) else {
+            let known: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+            return Err(ScenarioError::UnknownShipped {
+                name: name.to_string(),
+                known: known.join(", "),
+            });
+        };
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml_str(text, &format!("<built-in {name}.toml>"), &sets)
     }
 
     /// Loads a scenario file and applies `--set` overrides.

@@ -18,47 +18,7 @@ pub const WIDTH_MIN_FRACTION: f64 = 0.005;
 /// Playback speeds allowed.
 pub const SPEED_RANGE: (f64, f64) = (0.1, 10.0);
 
-/// The scenarios shipped in `assets/scenarios`, embedded in the binary.
-pub const SHIPPED: [(&str, &str); 11] = [
-    ("paper", include_str!("../../assets/scenarios/paper.toml")),
-    (
-        "intermittent",
-        include_str!("../../assets/scenarios/intermittent.toml"),
-    ),
-    (
-        "sliding",
-        include_str!("../../assets/scenarios/sliding.toml"),
-    ),
-    (
-        "aperiodic",
-        include_str!("../../assets/scenarios/aperiodic.toml"),
-    ),
-    (
-        "theorem-fails",
-        include_str!("../../assets/scenarios/theorem-fails.toml"),
-    ),
-    (
-        "printed-only",
-        include_str!("../../assets/scenarios/printed-only.toml"),
-    ),
-    ("disc", include_str!("../../assets/scenarios/disc.toml")),
-    (
-        "figure-eight",
-        include_str!("../../assets/scenarios/figure-eight.toml"),
-    ),
-    (
-        "continuous",
-        include_str!("../../assets/scenarios/continuous.toml"),
-    ),
-    (
-        "gritsbot",
-        include_str!("../../assets/scenarios/gritsbot.toml"),
-    ),
-    (
-        "turtlebot3",
-        include_str!("../../assets/scenarios/turtlebot3.toml"),
-    ),
-];
+pub use crate::scenario::SHIPPED;
 
 /// Why a model operation failed (shown in the status line).
 #[derive(Debug, thiserror::Error)]
@@ -74,9 +34,6 @@ pub enum ModelError {
         /// The OS error.
         source: std::io::Error,
     },
-    /// No shipped scenario has that name.
-    #[error("no shipped scenario is called `{0}`")]
-    UnknownShipped(String),
 }
 
 /// Playback of a finished run: simulated time, running or not, speed.
@@ -418,12 +375,7 @@ impl Model {
 
     /// Loads one of the [`SHIPPED`] scenarios by name.
     pub fn load_shipped(&mut self, name: &str) -> Result<(), ModelError> {
-        let text = SHIPPED
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, t)| *t)
-            .ok_or_else(|| ModelError::UnknownShipped(name.to_string()))?;
-        let scenario = Scenario::from_toml_str(text, &format!("<built-in {name}.toml>"), &[])?;
+        let scenario = Scenario::shipped(name, &[])?;
         self.load_scenario(scenario, None);
         Ok(())
     }

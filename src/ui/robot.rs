@@ -44,12 +44,8 @@ pub fn presets() -> Vec<RobotPreset> {
         width: None,
     }];
     for (name, file) in [("GRITSbot", "gritsbot"), ("TurtleBot3", "turtlebot3")] {
-        let text = super::model::SHIPPED
-            .iter()
-            .find(|(n, _)| *n == file)
-            .map(|(_, t)| *t);
         // The shipped files are checked by the test suite; a broken one is skipped.
-        if let Some(Ok(s)) = text.map(|t| Scenario::from_toml_str(t, file, &[])) {
+        if let Ok(s) = Scenario::shipped(file, &[]) {
             out.push(RobotPreset {
                 name,
                 actuators: s.problem.actuators,
