@@ -21,6 +21,7 @@ pub mod reference;
 pub mod robot;
 pub mod schedule;
 pub mod solver;
+mod splitmix;
 pub mod theorem;
 
 pub use hybrid::{

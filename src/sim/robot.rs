@@ -15,6 +15,7 @@
 use glam::DVec2 as Vec2;
 
 use super::model::Input;
+use super::splitmix::splitmix64;
 
 /// How a command beyond the limits is brought inside them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -464,14 +465,6 @@ impl Digital {
     }
 }
 
-/// SplitMix64 (Steele, Lea, Flood 2014): a counter-based mixer.
-pub(crate) fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -640,12 +633,6 @@ mod tests {
             ][i] = 0.1;
             assert!(!w.is_zero(), "{w:?}");
         }
-    }
-
-    #[test]
-    fn splitmix64_matches_the_reference_outputs() {
-        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
     }
 
     /// Either σ alone makes noise, on its own components only.

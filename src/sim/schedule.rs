@@ -4,6 +4,8 @@
 //! `[kT + Δ_k, (k+1)T)`. The period T is fixed; the widths may vary from
 //! period to period ("aperiodic" intermittent control).
 
+use super::splitmix::splitmix64;
+
 /// How the control widths Δ_k are chosen.
 ///
 /// ```
@@ -41,14 +43,6 @@ pub enum Schedule {
         /// Seed of the generator.
         seed: u64,
     },
-}
-
-/// SplitMix64: a tiny, well-mixed counter-based generator (Steele et al. 2014).
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 impl Schedule {
@@ -164,14 +158,6 @@ mod tests {
         assert_eq!(s.phase_at(s.period_start(37)), (37, true));
         let just_before = s.period_start(37) - 1e-12;
         assert_eq!(s.phase_at(just_before), (36, false));
-    }
-
-    /// The published SplitMix64 outputs for the states 0 and 0x9E3779B97F4A7C15
-    /// (the generator's first two outputs from seed 0).
-    #[test]
-    fn splitmix64_matches_the_reference_outputs() {
-        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(splitmix64(0x9E37_79B9_7F4A_7C15), 0x6E78_9E6A_A1B9_65F4);
     }
 
     /// Where t/T rounds below k at t = kT (4.3/0.1 = 42.99…), the period
