@@ -17,6 +17,7 @@ use super::capture::{read_texture_rgba, ColorTarget};
 use super::damage::Damage;
 use super::model::{Model, RecordingStatus};
 use super::panels::{self, Action, AtlasImage, SceneImage};
+use super::present::Presenter;
 use super::settings::Settings;
 use super::UiError;
 use crate::headless::scene_input;
@@ -136,6 +137,8 @@ fn os_message(text: &str) -> String {
 }
 
 struct Gpu {
+    /// First, so that it is dropped (its frame presented) before the surface.
+    presenter: Presenter,
     window: Arc<Window>,
     surface: wgpu::Surface<'static>,
     config: wgpu::SurfaceConfiguration,
@@ -371,6 +374,7 @@ impl App {
             );
         }
         Ok(Gpu {
+            presenter: Presenter::new(&queue),
             window,
             surface,
             config,
@@ -441,6 +445,7 @@ impl App {
         {
             gpu.config.width = inner.width;
             gpu.config.height = inner.height;
+            gpu.presenter.wait();
             gpu.surface.configure(&gpu.device, &gpu.config);
             gpu.needs_configure = false;
         }
@@ -675,6 +680,9 @@ impl App {
             &screen,
         ));
         stages.mark("tessellate");
+        // The last frame's present ends before this frame takes a texture.
+        gpu.presenter.wait();
+        stages.mark("wait");
         let surface_texture = match gpu.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
             wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
@@ -684,6 +692,7 @@ impl App {
                 Some(t)
             }
             wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                // (No present is in flight: waited for above.)
                 gpu.surface.configure(&gpu.device, &gpu.config);
                 gpu.window.request_redraw();
                 None
@@ -779,7 +788,7 @@ impl App {
         }
         if let Some(t) = surface_texture {
             gpu.window.pre_present_notify();
-            gpu.queue.present(t);
+            gpu.presenter.present(&gpu.queue, t);
         }
         stages.mark("present");
         if let (Some(target), Some(path)) = (shot_target, self.pending_window_shot.take()) {

@@ -14,6 +14,8 @@
 //!   pixels, copied to the surface; a frame redraws only what changed.
 //! - [`damage`]: which parts of the window changed since the last frame
 //!   (egui's shapes compared), so that only they are redrawn.
+//! - [`present`]: frames presented on a thread of their own, so that the
+//!   next frame's UI is built while this one is rasterized and shown.
 //! - [`settings`]: what is remembered between runs.
 //! - [`robot`]: the real-robot state: repairs, presets, the ideal-robot
 //!   comparison and the Monte Carlo band (computed in the background).
@@ -25,6 +27,7 @@ pub mod capture;
 pub mod damage;
 pub mod model;
 pub mod panels;
+pub mod present;
 pub mod robot;
 pub mod settings;
 
