@@ -144,9 +144,12 @@ pub struct Metrics {
     pub effort_l2: f64,
     /// ∫ (|v| + |ω|) dt.
     pub effort_l1: f64,
-    /// max |v|.
+    /// max |v|. In continuous time, over the points where each step is
+    /// probed for events (four a step): the continuous maximum can lie
+    /// between them, a few 1e-6 of it higher. Under a digital controller,
+    /// over the commands it executed.
     pub peak_v: f64,
-    /// max |ω|.
+    /// max |ω|, over the same points as `peak_v`.
     pub peak_omega: f64,
     /// Number of mode changes.
     pub switches: usize,

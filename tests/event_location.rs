@@ -1,0 +1,93 @@
+//! Where the integrator puts a crossing of the switching set's boundary,
+//! and what the probes of a step see between crossings.
+
+use intertrack::scenario::{Scenario, PAPER_TOML};
+use intertrack::sim::{simulate, Mode};
+
+fn paper(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap()
+}
+
+/// Runs that cross the boundary of Ωρ (box and disc) several times.
+const CROSSING: [&[&str]; 4] = [
+    &["theta0=2"],
+    &["theta0=2", "set=disc"],
+    &["x0=-0.5", "theta0=1"],
+    &["theta0=3", "rho=20"],
+];
+
+/// Every crossing between inside and outside hands on a state that lies
+/// on the boundary to rounding: g(ẽ) = 0, or g(ẽ) = 1e-13 where a step
+/// started between 0 and that threshold. The Illinois root on the dense
+/// output alone leaves the recomputed state 1e-12–3e-11 away; the Newton
+/// iterations on recomputed steps (`refine_event`) bring it to an ulp.
+#[test]
+fn each_crossing_lies_on_the_boundary_to_rounding() {
+    let mut crossings = 0;
+    for sets in CROSSING {
+        let s = paper(sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
+        for tr in &run.transitions {
+            let crossing = matches!(
+                (tr.from, tr.to),
+                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+            );
+            if !crossing {
+                continue;
+            }
+            crossings += 1;
+            let g = set.g(rho, tr.e);
+            let off = g.abs().min((g - 1e-13).abs());
+            assert!(
+                off <= 4.0 * f64::EPSILON,
+                "{sets:?}: {:?} -> {:?} at t = {}: g = {g:e}",
+                tr.from,
+                tr.to,
+                tr.t
+            );
+        }
+    }
+    assert!(crossings >= 6, "only {crossings} crossings");
+}
+
+/// The peak inputs are the largest |v| and |ω| the run applied: every step's
+/// probes count, not only those of a piece's first step. The peak is taken
+/// over the probe points of the steps and the samples over their own grid
+/// (every 10 ms): either may miss the true maximum between its points, by
+/// 4e-6 of it here, so they agree to 1e-4.
+#[test]
+fn the_peak_inputs_are_those_of_the_whole_run() {
+    for sets in [
+        &[][..],
+        &["theta0=2"],
+        &["controller.kind=continuous", "theta0=2"],
+        &["x0=-0.5", "theta0=1"],
+    ] {
+        let s = paper(sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let m = &run.metrics;
+        let max_v = run
+            .samples
+            .iter()
+            .map(|x| x.input.v.abs())
+            .fold(0.0, f64::max);
+        let max_w = run
+            .samples
+            .iter()
+            .map(|x| x.input.omega.abs())
+            .fold(0.0, f64::max);
+        for (name, peak, seen) in [("v", m.peak_v, max_v), ("ω", m.peak_omega, max_w)] {
+            assert!(seen > 0.0, "{sets:?}: no {name}");
+            assert!(
+                peak >= seen * (1.0 - 1e-4),
+                "{sets:?}: peak {name} {peak} below a sample's {seen}"
+            );
+            assert!(
+                peak <= seen * (1.0 + 1e-4),
+                "{sets:?}: peak {name} {peak}, samples reach only {seen}"
+            );
+        }
+    }
+}
