@@ -203,3 +203,63 @@ pub(super) fn refine_event(
     }
     (t_ev, s)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::illinois;
+
+    /// `f`, with an exact zero moved just below it: the search must end by
+    /// the width of its bracket, not by landing on a zero.
+    fn no_zero(f: impl Fn(f64) -> f64) -> impl Fn(f64) -> f64 {
+        move |s| match f(s) {
+            0.0 => -f64::MIN_POSITIVE,
+            v => v,
+        }
+    }
+
+    /// Solves with `illinois`, returning the root and the evaluations used.
+    fn solve(f: impl Fn(f64) -> f64, s_tol: f64) -> (f64, usize) {
+        let mut evals = 0;
+        let root = illinois(
+            |s| {
+                evals += 1;
+                f(s)
+            },
+            0.0,
+            1.0,
+            s_tol,
+        );
+        (root, evals)
+    }
+
+    /// On a strongly convex and a strongly concave function (where regula
+    /// falsi keeps one end fixed and crawls), Illinois halves the stuck
+    /// end's value and converges in a few evaluations, to the first point
+    /// past the crossing within the tolerance.
+    #[test]
+    fn illinois_unsticks_the_fixed_end() {
+        let exact = 20f64.ln() / 8.0;
+        let convex = no_zero(|s: f64| (8.0 * s).exp() - 20.0);
+        let concave = no_zero(|s: f64| 20.0 - (8.0 * (1.0 - s)).exp());
+        for (f, root) in [
+            (&convex as &dyn Fn(f64) -> f64, exact),
+            (&concave, 1.0 - exact),
+        ] {
+            let (s, evals) = solve(f, 1e-13);
+            assert!(f(s) > 0.0, "{s} is not past the crossing");
+            assert!(s >= root - 1e-15 && s - root <= 1e-13, "{s} vs {root}");
+            assert!(evals <= 20, "{evals} evaluations");
+        }
+    }
+
+    /// Where the secant falls on an end of the bracket (a jump from −1 to
+    /// 1e-300), the midpoint is taken instead: bisection, still inside the
+    /// bracket, to the jump.
+    #[test]
+    fn illinois_bisects_where_the_secant_leaves_the_bracket() {
+        let jump = |s: f64| if s < 0.3 { -1.0 } else { 1e-300 };
+        let (s, evals) = solve(jump, 1e-13);
+        assert!((0.3..=0.3 + 1e-13).contains(&s), "{s}");
+        assert!(evals <= 60, "{evals} evaluations");
+    }
+}
