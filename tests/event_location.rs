@@ -91,3 +91,23 @@ fn the_peak_inputs_are_those_of_the_whole_run() {
         }
     }
 }
+
+/// A schedule with a 1e-11 s period switches 200 times in 1e-9 s by itself:
+/// the Zeno guard (more than 64 changes within its window) must not take
+/// that for Zeno behaviour. Weak gains keep the error outside Ωρ throughout.
+#[test]
+fn a_fast_schedule_is_not_zeno_behaviour() {
+    let s = paper(&[
+        "period=1e-11",
+        "width=7e-12",
+        "t_end=1e-8",
+        "sample_dt=1e-9",
+        "x0=-2",
+        "k1=1e-6",
+        "k2=1e-6",
+    ]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    // Two switching instants a period, 1000 periods; never inside.
+    assert!(run.metrics.switches >= 1990, "{}", run.metrics.switches);
+    assert_eq!(run.metrics.first_entry, None);
+}

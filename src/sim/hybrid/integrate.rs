@@ -11,6 +11,7 @@ use super::{
     Transition,
 };
 use crate::sim::model::{Mode, Problem};
+use crate::sim::schedule::Schedule;
 use crate::sim::solver::{dopri5_step, initial_step, next_step_size, State, Step};
 use crate::sim::theorem::TheoremCheck;
 
@@ -39,8 +40,8 @@ pub(super) struct Integration<'a> {
     settle: Settle,
     /// (k, V(kT)) while period k is being spent wholly outside the set.
     watch: Option<(u64, f64)>,
-    /// (start, count) of mode changes without time advancing (Zeno guard).
-    burst: (f64, usize),
+    /// Mode changes in a burst (Zeno guard).
+    zeno: ZenoGuard,
 }
 
 impl<'a> Integration<'a> {
@@ -90,7 +91,7 @@ impl<'a> Integration<'a> {
             stats: SolverStats::default(),
             settle: Settle::new(kin0.e.length(), opts.settle_tol),
             watch,
-            burst: (0.0, 0),
+            zeno: ZenoGuard::new(&problem.schedule),
             sim,
         }
     }
@@ -330,17 +331,7 @@ impl<'a> Integration<'a> {
             let e = self.sim.kinematics(t, &self.y).e;
             self.transitions.push(Transition { t, from, to, e });
             self.metrics.switches += 1;
-            if t - self.burst.0 <= 1e-9 {
-                self.burst.1 += 1;
-                if self.burst.1 > 64 {
-                    return Err(SimError::Zeno {
-                        t,
-                        count: self.burst.1,
-                    });
-                }
-            } else {
-                self.burst = (t, 1);
-            }
+            self.zeno.observe(t)?;
         }
         self.regime = next;
         self.f0 = self.sim.field(t, &self.y, next);
@@ -439,5 +430,103 @@ pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sampl
         commanded: p.cmd,
         lyapunov: p.kin.lyapunov(),
         mode: regime.mode(),
+    }
+}
+
+/// More mode changes than this within the guard's window are Zeno behaviour.
+const ZENO_BURST: usize = 64;
+
+/// The Zeno guard: more than [`ZENO_BURST`] mode changes within `window`
+/// seconds of the first of them end the run with [`SimError::Zeno`]. The
+/// window is 1e-9 s, or a thousandth of the schedule's shortest on or off
+/// interval where that is shorter: a schedule with a 1e-11 s period switches
+/// 200 times in 1e-9 s by itself, and that is no Zeno behaviour.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ZenoGuard {
+    window: f64,
+    /// Time of the burst's first change, and the changes in it so far.
+    start: f64,
+    count: usize,
+}
+
+impl ZenoGuard {
+    pub(super) fn new(schedule: &Schedule) -> Self {
+        let (shortest_on, longest_on) = schedule.width_range();
+        let shortest = shortest_on.min(schedule.period() - longest_on).max(0.0);
+        ZenoGuard {
+            window: 1e-9f64.min(1e-3 * shortest),
+            start: f64::NEG_INFINITY,
+            count: 0,
+        }
+    }
+
+    /// Counts a mode change at `t` (non-decreasing from call to call).
+    pub(super) fn observe(&mut self, t: f64) -> Result<(), SimError> {
+        if t - self.start <= self.window {
+            self.count += 1;
+            if self.count > ZENO_BURST {
+                return Err(SimError::Zeno {
+                    t,
+                    count: self.count,
+                    window: self.window,
+                });
+            }
+        } else {
+            (self.start, self.count) = (t, 1);
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn periodic(period: f64, width: f64) -> Schedule {
+        Schedule::Periodic { period, width }
+    }
+
+    /// The 65th change within the window is refused, with the count and the
+    /// window; 64 are not, and a change past the window starts a new burst.
+    #[test]
+    fn the_zeno_guard_counts_a_burst_within_its_window() {
+        let mut guard = ZenoGuard::new(&periodic(0.1, 0.07));
+        assert_eq!(guard.window, 1e-9);
+        for j in 0..64 {
+            guard.observe(j as f64 * 1e-11).unwrap();
+        }
+        match guard.observe(1e-9) {
+            Err(SimError::Zeno { t, count, window }) => {
+                assert_eq!((t, count, window), (1e-9, 65, 1e-9));
+            }
+            other => panic!("{other:?}"),
+        }
+        // Past the window: a new burst of one, then 63 more at one instant.
+        let mut guard = ZenoGuard::new(&periodic(0.1, 0.07));
+        for j in 0..64 {
+            guard.observe(j as f64 * 1e-11).unwrap();
+        }
+        guard.observe(1.5e-9).unwrap();
+        for _ in 0..63 {
+            guard.observe(1.5e-9).unwrap();
+        }
+        assert!(guard.observe(1.5e-9).is_err());
+    }
+
+    /// A fast schedule narrows the window to a thousandth of its shortest
+    /// interval (on or off), so its own switching is not a burst.
+    #[test]
+    fn a_fast_schedule_narrows_the_zeno_window() {
+        let window = |s: &Schedule| ZenoGuard::new(s).window;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+        // The off interval (3e-12 s) is the shorter, then the on one (2e-12 s).
+        assert!(close(window(&periodic(1e-11, 7e-12)), 3e-15));
+        assert!(close(window(&periodic(1e-11, 2e-12)), 2e-15));
+        // A list: the shortest of every width and every rest (1e-10 s).
+        let list = Schedule::List {
+            period: 1e-9,
+            widths: vec![5e-10, 9e-10, 3e-10],
+        };
+        assert!(close(window(&list), 1e-13));
     }
 }

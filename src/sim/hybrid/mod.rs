@@ -221,12 +221,14 @@ pub enum SimError {
         t: f64,
     },
     /// Too many events at one instant.
-    #[error("Zeno behaviour at t = {t} s: {count} mode changes without time advancing")]
+    #[error("Zeno behaviour at t = {t} s: {count} mode changes within {window:e} s")]
     Zeno {
         /// Where.
         t: f64,
         /// How many changes in the burst.
         count: usize,
+        /// The span they came in (1e-9 s, or less for a fast schedule).
+        window: f64,
     },
     /// The state stopped being finite.
     #[error("the state became non-finite at t = {t} s")]
