@@ -94,3 +94,19 @@ fn the_effort_integrals_agree_with_the_samples() {
         m.effort_l1
     );
 }
+
+/// A tolerance below rounding (which validation refuses, but the library's
+/// `SimOptions` can carry) rejects every step: the step size shrinks until
+/// the underflow guard stops the run at its start, long before the step
+/// budget would.
+#[test]
+fn a_tolerance_below_rounding_stops_with_a_step_size_underflow() {
+    let mut s = paper(&["theta0=2"]);
+    s.options.rtol = 1e-20;
+    s.options.atol = 0.0;
+    match simulate(&s.problem, &s.options) {
+        Err(SimError::StepSizeUnderflow { t }) => assert_eq!(t, 0.0),
+        Err(e) => panic!("{e}"),
+        Ok(run) => panic!("it ran: {:?}", run.stats),
+    }
+}
