@@ -10,7 +10,10 @@
 //! present in flight: a frame never overtakes the one before, and no
 //! surface texture is acquired while another is still held.
 //!
-//! If the thread cannot be started, frames are presented inline as before.
+//! If the thread cannot be started, frames are presented inline as before;
+//! so they are on macOS and iOS, where AppKit's layers belong to the main
+//! thread (gfx-rs/wgpu#2727: a surface used from another thread there
+//! shows nothing).
 
 use std::sync::mpsc;
 use std::thread::JoinHandle;
@@ -32,17 +35,22 @@ impl Presenter {
         let (frames_tx, frames_rx) = mpsc::channel::<wgpu::SurfaceTexture>();
         let (presented_tx, presented) = mpsc::channel();
         let thread_queue = queue.clone();
-        let thread = std::thread::Builder::new()
-            .name("intertrack present".into())
-            .spawn(move || {
-                for frame in frames_rx {
-                    thread_queue.present(frame);
-                    if presented_tx.send(()).is_err() {
-                        break;
-                    }
-                }
+        let on_thread = !cfg!(any(target_os = "macos", target_os = "ios"));
+        let thread = on_thread
+            .then(|| {
+                std::thread::Builder::new()
+                    .name("intertrack present".into())
+                    .spawn(move || {
+                        for frame in frames_rx {
+                            thread_queue.present(frame);
+                            if presented_tx.send(()).is_err() {
+                                break;
+                            }
+                        }
+                    })
+                    .ok()
             })
-            .ok();
+            .flatten();
         Presenter {
             frames: thread.is_some().then_some(frames_tx),
             presented,
