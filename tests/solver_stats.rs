@@ -110,3 +110,26 @@ fn a_tolerance_below_rounding_stops_with_a_step_size_underflow() {
         Ok(run) => panic!("it ran: {:?}", run.stats),
     }
 }
+
+/// `events` counts the mode changes that an event function located (the
+/// boundary crossed, sliding begun or ended), not those at the schedule's
+/// switching instants kT and kT + Δ: here 5 of the 14 transitions.
+#[test]
+fn the_event_count_is_the_located_transitions() {
+    let s = paper(&["theta0=2"]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let (period, width) = (0.1, 0.07);
+    let at_switching_instant = |t: f64| {
+        let near = |instant: f64| (t - instant).abs() < 1e-12;
+        let k = (t / period).floor();
+        near(k * period) || near((k + 1.0) * period) || near(k * period + width)
+    };
+    let located = run
+        .transitions
+        .iter()
+        .filter(|tr| !at_switching_instant(tr.t))
+        .count();
+    assert_eq!(run.transitions.len(), 14);
+    assert_eq!(located, 5);
+    assert_eq!(run.stats.events, located as u64);
+}
