@@ -111,3 +111,31 @@ fn a_fast_schedule_is_not_zeno_behaviour() {
     assert!(run.metrics.switches >= 1990, "{}", run.metrics.switches);
     assert_eq!(run.metrics.first_entry, None);
 }
+
+/// Modes are right-continuous (README, choice 5): at t = kT the control is
+/// on, at kT + Δ off, for the last sample too when t_end is such an instant
+/// (0.2 = 2·0.1 in binary; 0.3 is not 3·0.1 and would end just before it).
+#[test]
+fn the_last_sample_at_a_switching_instant_has_the_mode_after_it() {
+    for (t_end, mode) in [("0.2", Mode::On), ("0.17", Mode::Off)] {
+        let s = paper(&["theta0=2", &format!("t_end={t_end}")]);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        // Mid-run, at t = T = 0.1, the sample is on already.
+        let at = |t: f64| {
+            run.samples
+                .iter()
+                .find(|x| (x.t - t).abs() < 1e-12)
+                .unwrap()
+        };
+        assert_eq!(at(0.1).mode, Mode::On);
+        let last = run.samples.last().unwrap();
+        assert_eq!(
+            (last.t, last.mode),
+            (s.options.t_end, mode),
+            "t_end = {t_end}"
+        );
+        if mode == Mode::On {
+            assert!(last.input.v != 0.0, "t_end = {t_end}: {:?}", last.input);
+        }
+    }
+}

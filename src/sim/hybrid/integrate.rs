@@ -100,8 +100,11 @@ impl<'a> Integration<'a> {
         let n = self.opts.sample_count();
         let t_stop = self.opts.t_end.max((n - 1) as f64 * self.opts.sample_dt);
         while self.t < t_stop {
-            let piece_end = self.sim.breakpoint(self.regime).min(t_stop);
-            if self.integrate_piece(piece_end)? && self.t < t_stop {
+            let breakpoint = self.sim.breakpoint(self.regime);
+            let piece_end = breakpoint.min(t_stop);
+            // A switching instant at t_stop itself is taken too: modes are
+            // right-continuous, so the last sample at t = kT is on.
+            if self.integrate_piece(piece_end)? && (self.t < t_stop || self.t == breakpoint) {
                 self.switching_instant()?;
             }
         }
