@@ -233,3 +233,25 @@ fn a_settling_inside_one_held_arc_is_found() {
         assert!((got - want).abs() < 1e-9, "settles at {got}, not {want}");
     }
 }
+
+/// The digital loop's counters: one command a controller sample that acts
+/// before t_end (samples at t = j·Ts, each acting a delay later; the loop
+/// ends at t_end, where nothing is left to act on), and at least one held
+/// segment for each command (more where an output sample or a limit event
+/// splits one). `events` counts commands, `accepted` segments.
+#[test]
+fn the_digital_counters_count_commands_and_segments() {
+    for (sets, acted) in [
+        // Ts = 1/16 s, no delay, t_end = 20 s: j/16 < 20 for j = 0..=319.
+        (&["delay=0"][..], 320),
+        // Delayed by 1/8 s: j/16 + 1/8 < 20 for j = 0..=317.
+        (&["delay=0.125"], 318),
+    ] {
+        let s = gritsbot(sets);
+        assert_eq!(s.options.t_end, 20.0);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert_eq!(run.stats.events, acted, "{sets:?}: {:?}", run.stats);
+        assert!(run.stats.accepted >= acted, "{sets:?}: {:?}", run.stats);
+        assert_eq!((run.stats.rejected, run.stats.evaluations), (0, 0));
+    }
+}

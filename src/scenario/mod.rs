@@ -452,6 +452,81 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
 mod tests {
     use super::*;
 
+    /// Switching a section's kind drops the keys only the old kind used,
+    /// for each kind switched to (else the new kind's schema refuses them).
+    /// Each case: keys of one kind, the switch, then what the new kind needs.
+    #[test]
+    fn switching_to_each_kind_drops_the_old_kinds_keys() {
+        let cases: [(&[&str], &[&str]); 7] = [
+            (
+                &[
+                    "reference.kind=line",
+                    "reference.velocity=[0.1, 0.0]",
+                    "reference.kind=circle",
+                ],
+                &["reference.radius=0.3", "reference.rate=1"],
+            ),
+            (
+                &[
+                    "reference.kind=circle",
+                    "reference.radius=0.3",
+                    "reference.kind=line",
+                ],
+                &["reference.velocity=[0.1, 0.0]"],
+            ),
+            (
+                &[
+                    "reference.kind=circle",
+                    "reference.radius=0.3",
+                    "reference.kind=figure-eight",
+                ],
+                &[
+                    "reference.half_width=0.3",
+                    "reference.height=0.2",
+                    "reference.rate=1",
+                ],
+            ),
+            (
+                &[
+                    "reference.kind=line",
+                    "reference.start=[0.0, 0.1]",
+                    "reference.kind=paper",
+                ],
+                &[],
+            ),
+            (
+                &[
+                    "schedule.kind=random",
+                    "schedule.width_min=0.02",
+                    "schedule.kind=periodic",
+                ],
+                &["schedule.width=0.05"],
+            ),
+            (
+                &[
+                    "schedule.kind=periodic",
+                    "schedule.width=0.05",
+                    "schedule.kind=list",
+                ],
+                &["schedule.widths=[0.05]"],
+            ),
+            (
+                &[
+                    "schedule.kind=list",
+                    "schedule.widths=[0.05]",
+                    "schedule.kind=random",
+                ],
+                &["schedule.width_min=0.02", "schedule.width_max=0.05"],
+            ),
+        ];
+        for (switch, then) in cases {
+            let sets: Vec<&str> = switch.iter().chain(then).copied().collect();
+            if let Err(e) = paper(&sets) {
+                panic!("{sets:?}: {e}");
+            }
+        }
+    }
+
     #[test]
     fn line_column_counts_from_one() {
         assert_eq!(line_column("a\nbc\nd", 3), (2, 2));
