@@ -2,7 +2,7 @@
 //! fractions.
 
 use intertrack::scenario::{Scenario, PAPER_TOML};
-use intertrack::sim::{simulate, SimError};
+use intertrack::sim::{simulate, Mode, SimError};
 
 fn paper(sets: &[&str]) -> Scenario {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -132,4 +132,31 @@ fn the_event_count_is_the_located_transitions() {
     assert_eq!(run.transitions.len(), 14);
     assert_eq!(located, 5);
     assert_eq!(run.stats.events, located as u64);
+}
+
+/// `Metrics::sliding_time` is the time spent in the sliding mode, and on
+/// sliding.toml that is the sum of the sliding samples' spans, to a sample.
+#[test]
+fn the_sliding_time_is_the_time_in_the_sliding_mode() {
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+    let s = Scenario::load(&path, &[]).unwrap();
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let m = &run.metrics;
+    assert_eq!(m.sliding_time(), m.time_in_mode[Mode::Sliding.index()]);
+    let dt = s.options.sample_dt;
+    let sampled = run
+        .samples
+        .iter()
+        .filter(|x| x.mode == Mode::Sliding)
+        .count() as f64
+        * dt;
+    // Each entry into or exit from sliding can fall anywhere within a sample.
+    let slack = run.metrics.switches as f64 * dt;
+    assert!(m.sliding_time() > 0.05, "{}", m.sliding_time());
+    assert!(
+        (m.sliding_time() - sampled).abs() <= slack,
+        "{} vs {sampled}",
+        m.sliding_time()
+    );
 }

@@ -544,6 +544,7 @@ mod tests {
         let template = Template::parse(PAPER_TOML, "paper.toml", &sets).unwrap();
         assert_eq!(template.sets(), &sets[..]);
         assert_eq!(template.origin(), "paper.toml");
+        assert_eq!(template.text(), PAPER_TOML);
         assert_eq!(template.base().problem.controller.rho, 5.0);
     }
 

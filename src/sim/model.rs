@@ -250,3 +250,22 @@ impl Problem {
         Kinematics::new(&self.reference, self.robot.d, 0.0, pose.m, pose.theta).e
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Mode;
+
+    /// A mode prints as its `mode` column name.
+    #[test]
+    fn a_mode_displays_as_its_column_name() {
+        for (mode, name) in [
+            (Mode::Inside, "inside"),
+            (Mode::On, "on"),
+            (Mode::Off, "off"),
+            (Mode::Sliding, "sliding"),
+        ] {
+            assert_eq!(mode.as_str(), name);
+            assert_eq!(mode.to_string(), name);
+        }
+    }
+}

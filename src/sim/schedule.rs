@@ -136,6 +136,11 @@ mod tests {
         assert!(a.iter().all(|&w| (0.02..=0.09).contains(&w)));
         let mean = a.iter().sum::<f64>() / a.len() as f64;
         assert!((mean - 0.055).abs() < 0.003, "mean {mean}");
+        // Every k draws its own width (the seed and k are mixed, not masked).
+        let mut distinct = a.clone();
+        distinct.sort_by(f64::total_cmp);
+        distinct.dedup();
+        assert!(distinct.len() >= 990, "{} distinct widths", distinct.len());
         let other = Schedule::Random {
             period: 0.1,
             min: 0.02,
