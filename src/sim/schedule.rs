@@ -150,6 +150,29 @@ mod tests {
         assert_ne!(a[0], other.width(0));
     }
 
+    /// Just before each period start kT (the float below the product the
+    /// schedule uses) the period is k − 1, and at kT it is k, for every k up
+    /// to 10⁵ and periods whose quotients round either way.
+    #[test]
+    fn the_period_index_is_exact_on_both_sides_of_each_start() {
+        for period in [0.1, 0.3, 0.07, 1.0 / 3.0, 0.123456789] {
+            let s = Schedule::Periodic {
+                period,
+                width: 0.5 * period,
+            };
+            for k in 1..100_000u64 {
+                let start = s.period_start(k);
+                let below = f64::from_bits(start.to_bits() - 1);
+                assert_eq!(s.phase_at(start).0, k, "T = {period}, k = {k}");
+                assert_eq!(
+                    s.phase_at(below).0,
+                    k - 1,
+                    "T = {period}, k = {k}, t = {below}"
+                );
+            }
+        }
+    }
+
     #[test]
     fn phase_is_right_continuous_at_switching_instants() {
         let s = Schedule::List {
