@@ -95,7 +95,7 @@ impl Schedule {
         (k, t < self.on_end(k))
     }
 
-    /// The largest and smallest widths the schedule can produce.
+    /// The smallest and largest widths the schedule can produce, in that order.
     pub fn width_range(&self) -> (f64, f64) {
         match self {
             Schedule::Periodic { width, .. } => (*width, *width),

@@ -232,6 +232,23 @@ mod tests {
         (root, evals)
     }
 
+    /// Illinois converges superlinearly on a convex function (plain regula
+    /// falsi or bisection would need far more evaluations) and returns an
+    /// exact zero when it hits one.
+    #[test]
+    fn illinois_finds_the_root_in_few_evaluations() {
+        let exact = 0.3_f64.cbrt();
+        let (root, evals) = solve(|s| s * s * s - 0.3, 1e-13);
+        assert!((root - exact).abs() < 1e-12, "{root} vs {exact}");
+        assert!(evals <= 20, "{evals} evaluations");
+        // And on a concave one (the other end stalls).
+        let (root, evals) = solve(|s| 0.3 - (1.0 - s).powi(3), 1e-13);
+        assert!((root - (1.0 - exact)).abs() < 1e-12, "{root}");
+        assert!(evals <= 20, "{evals} evaluations");
+        // A secant that lands on the zero returns it.
+        assert_eq!(illinois(|s| s - 0.5, 0.0, 1.0, 1e-13), 0.5);
+    }
+
     /// On a strongly convex and a strongly concave function (where regula
     /// falsi keeps one end fixed and crawls), Illinois halves the stuck
     /// end's value and converges in a few evaluations, to the first point

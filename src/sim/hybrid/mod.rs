@@ -346,39 +346,4 @@ mod tests {
             assert!(breaks(at(bound * (1.0 + 2e-9))), "{bound}");
         }
     }
-
-    /// Illinois converges superlinearly on a convex function (plain regula
-    /// falsi or bisection would need far more evaluations) and returns an
-    /// exact zero when it hits one.
-    #[test]
-    fn illinois_finds_the_root_in_few_evaluations() {
-        let mut evals = 0;
-        let root = events::illinois(
-            |s| {
-                evals += 1;
-                s * s * s - 0.3
-            },
-            0.0,
-            1.0,
-            1e-13,
-        );
-        let exact = 0.3_f64.cbrt();
-        assert!((root - exact).abs() < 1e-12, "{root} vs {exact}");
-        assert!(evals <= 20, "{evals} evaluations");
-        // And on a concave one (the other end stalls).
-        let mut evals = 0;
-        let root = events::illinois(
-            |s| {
-                evals += 1;
-                0.3 - (1.0 - s).powi(3)
-            },
-            0.0,
-            1.0,
-            1e-13,
-        );
-        assert!((root - (1.0 - exact)).abs() < 1e-12, "{root}");
-        assert!(evals <= 20, "{evals} evaluations");
-        // A secant that lands on the zero returns it.
-        assert_eq!(events::illinois(|s| s - 0.5, 0.0, 1.0, 1e-13), 0.5);
-    }
 }
