@@ -136,6 +136,35 @@ impl GrowBuffer {
     }
 }
 
+/// A 2-D texture of `size` pixels in `format` (one mip level, no extra
+/// view formats) and its default view. The canvas, the trail cache, the
+/// MSAA target and the offscreen target are made here.
+pub fn texture_2d(
+    device: &wgpu::Device,
+    label: &str,
+    size: [u32; 2],
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+    sample_count: u32,
+) -> (wgpu::Texture, wgpu::TextureView) {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: size[0],
+            height: size[1],
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+    (texture, view)
+}
+
 /// A render pass of one colour attachment (`resolve_target`: the MSAA
 /// resolve), stored unless it is resolved. Every pass of the renderer, the
 /// heatmap and the app's window begins here.

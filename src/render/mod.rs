@@ -61,7 +61,7 @@ pub mod snapshot;
 pub mod theme;
 
 mod gpu;
-pub use gpu::begin_pass;
+pub use gpu::{begin_pass, texture_2d};
 mod overlay;
 mod renderer;
 

@@ -175,24 +175,17 @@ impl OffscreenTarget {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("intertrack offscreen"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
-            // COPY_DST: the renderer copies the views' backgrounds in.
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        // COPY_DST: the renderer copies the views' backgrounds in.
+        let (texture, view) = super::texture_2d(
+            device,
+            "intertrack offscreen",
+            [width, height],
+            OFFSCREEN_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::COPY_SRC
                 | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+            1,
+        );
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("intertrack readback"),
             size: u64::from(padded_bytes_per_row(width)) * u64::from(height),

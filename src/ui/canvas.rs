@@ -39,24 +39,14 @@ impl Canvas {
         clear: wgpu::Color,
     ) -> Self {
         let make = |label, usage| {
-            let texture = device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width: size[0].max(1),
-                    height: size[1].max(1),
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
+            crate::render::texture_2d(
+                device,
+                label,
+                [size[0].max(1), size[1].max(1)],
                 format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::COPY_SRC
-                    | usage,
-                view_formats: &[],
-            });
-            let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
-            (texture, view)
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC | usage,
+                1,
+            )
         };
         let (texture, view) = make("intertrack window canvas", wgpu::TextureUsages::COPY_DST);
         let (blank, blank_view) = make("intertrack window blank", wgpu::TextureUsages::empty());

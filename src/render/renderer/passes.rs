@@ -13,21 +13,14 @@ impl Renderer {
         if matches!(&self.msaa, Some((_, _, size)) if *size == self.size_px) {
             return;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("intertrack msaa"),
-            size: wgpu::Extent3d {
-                width: self.size_px[0],
-                height: self.size_px[1],
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: self.sample_count,
-            dimension: wgpu::TextureDimension::D2,
-            format: self.target_format,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        let (texture, view) = crate::render::texture_2d(
+            device,
+            "intertrack msaa",
+            self.size_px,
+            self.target_format,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+            self.sample_count,
+        );
         self.msaa = Some((texture, view, self.size_px));
     }
 

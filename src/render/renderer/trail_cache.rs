@@ -47,21 +47,14 @@ pub(super) fn cache_texture(
     format: wgpu::TextureFormat,
     size: [u32; 2],
 ) -> (wgpu::Texture, wgpu::TextureView, wgpu::BindGroup, [u32; 2]) {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("intertrack trail cache"),
-        size: wgpu::Extent3d {
-            width: size[0].max(1),
-            height: size[1].max(1),
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
+    let (texture, view) = crate::render::texture_2d(
+        device,
+        "intertrack trail cache",
+        [size[0].max(1), size[1].max(1)],
         format,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-        view_formats: &[],
-    });
-    let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        1,
+    );
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("intertrack trail cache"),
         layout,
