@@ -4,19 +4,13 @@
 //! falls on a sample, so each sample's input and mode hold until the next
 //! one: the integrals are sums over the samples, exact up to rounding.
 
-use std::path::Path;
-
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, Mode};
 
 fn gritsbot(sets: &[&str]) -> Scenario {
-    let mut all = vec![
-        "sample_dt=0.015625".to_string(),
-        "sample_period=0.0625".to_string(),
-    ];
-    all.extend(sets.iter().map(|s| s.to_string()));
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
-    Scenario::load(&path, &all).unwrap()
+    let mut all = vec!["sample_dt=0.015625", "sample_period=0.0625"];
+    all.extend(sets);
+    Scenario::shipped("gritsbot", &all).unwrap()
 }
 
 fn close(a: f64, b: f64, what: &str) {

@@ -1,12 +1,11 @@
 //! Where the integrator puts a crossing of the switching set's boundary,
 //! and what the probes of a step see between crossings.
 
-use intertrack::scenario::{Scenario, PAPER_TOML};
+use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, Mode};
 
 fn paper(sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap()
+    Scenario::shipped("paper", sets).unwrap()
 }
 
 /// Runs that cross the boundary of Ωρ (box and disc) several times.

@@ -1,12 +1,11 @@
 //! The continuous-time integrator's step budget, counters and summary
 //! fractions.
 
-use intertrack::scenario::{Scenario, PAPER_TOML};
+use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, Mode, SimError};
 
 fn paper(sets: &[&str]) -> Scenario {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap()
+    Scenario::shipped("paper", sets).unwrap()
 }
 
 /// `max_steps` counts accepted and rejected steps together, and a run that
@@ -47,10 +46,8 @@ fn rejected_steps_are_counted() {
 /// over the horizon, and the active fraction the time not off.
 #[test]
 fn the_summary_fractions_are_the_times_over_the_horizon() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/gritsbot.toml");
     // The GRITSbot preset's limits, in continuous time (no digital section).
-    let mut s = Scenario::load(&path, &[]).unwrap();
+    let mut s = Scenario::shipped("gritsbot", &[]).unwrap();
     s.problem.digital = None;
     let run = simulate(&s.problem, &s.options).unwrap();
     let m = &run.metrics;
@@ -138,9 +135,7 @@ fn the_event_count_is_the_located_transitions() {
 /// sliding.toml that is the sum of the sliding samples' spans, to a sample.
 #[test]
 fn the_sliding_time_is_the_time_in_the_sliding_mode() {
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
-    let s = Scenario::load(&path, &[]).unwrap();
+    let s = Scenario::shipped("sliding", &[]).unwrap();
     let run = simulate(&s.problem, &s.options).unwrap();
     let m = &run.metrics;
     assert_eq!(m.sliding_time(), m.time_in_mode[Mode::Sliding.index()]);
