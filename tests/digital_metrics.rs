@@ -249,3 +249,137 @@ fn the_digital_counters_count_commands_and_segments() {
         assert_eq!((run.stats.rejected, run.stats.evaluations), (0, 0));
     }
 }
+
+/// A robot that turns in place for one held command: N = M + d·(cos θ, sin θ)
+/// on a circle of radius |d| about M = 0, a still reference P = (d, ẽy(0)),
+/// ẽ(0) = (0, ẽy(0)), so the law commands v = 0 and ω = (k2/Δ)·ẽy(0). N swings
+/// through the disc |P − N| ≤ 1/ρ and out again inside the one arc [0, 1]
+/// (the next command would act at t = 1 = t_end): neither end is inside,
+/// and the first entry is found, to the time of the closed form
+/// |P − N(t)| with θ(t) = Ωt. Each case sits where a bound on |ė| that
+/// forgot the turn (|Ω|·(|d| + |ẽ| + 1)), or shrank it past the factor of
+/// two the probes allow, would skip the arc. In the second case half the
+/// turn is a disturbance's.
+#[test]
+fn a_first_entry_while_turning_in_place_is_found() {
+    let width = 0.07;
+    // (d, ẽy(0), ρ, Ω, of which the disturbance's)
+    for (d, ey, rho, turn, drift) in [
+        (0.2, 0.05, 50.0, 0.6, 0.0),
+        (0.2, 0.05, 50.0, 0.6, 0.3),
+        (5.0, 0.02, 200.0, 0.01, 0.0),
+        (0.05, 0.01, 200.0, 0.5, 0.0),
+    ] {
+        let k2 = (turn - drift) * width / ey;
+        let sets: Vec<String> = vec![
+            "x0=0".into(),
+            "y0=0".into(),
+            "theta0=0".into(),
+            format!("d={d}"),
+            "set=disc".into(),
+            format!("rho={rho}"),
+            format!("k2={k2}"),
+            "reference=line".into(),
+            format!("reference.start=[{d}, {ey}]"),
+            "reference.velocity=[0, 0]".into(),
+            format!("disturbance.omega={drift}"),
+            "sample_period=1".into(),
+            "delay=0".into(),
+            "t_end=1".into(),
+        ];
+        let s = paper(&sets);
+        let what = format!("{sets:?}");
+        let r = 1.0 / rho;
+        let dist = |t: f64| {
+            let n = glam::DVec2::new(d * (turn * t).cos(), d * (turn * t).sin());
+            (glam::DVec2::new(d, ey) - n).length()
+        };
+        assert!(dist(0.0) > r && dist(1.0) > r, "{what}: both ends outside");
+        let closest = ey.atan2(d) / turn;
+        assert!(dist(closest) < 0.9 * r, "{what}: passes through");
+        let want = bisect(|t| dist(t) <= r, 0.0, closest);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let u = run.samples[0].input;
+        assert_eq!(u.v, 0.0, "{what}");
+        assert!((u.omega - (turn - drift)).abs() < 1e-12, "{what}: {u:?}");
+        let got = run.metrics.first_entry.expect("enters");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "{what}: first entry {got} vs {want}"
+        );
+    }
+}
+
+/// A reference faster than the robot's bound on |ė| would allow if its speed
+/// were misjudged: P = (x_s + 2t, 0.0025) sweeps at 2 m/s past a still N at
+/// the origin (the first command acts at t_end), into and out of the disc
+/// |P − N| ≤ 0.02. 1. One arc [0, 1]. 2. Five arcs of 2 s; the entry lies in
+/// the last quarter of the last one, [8, 10], so its root is looked for in
+/// [9.5, 10].
+#[test]
+fn a_fast_reference_is_caught_passing_a_still_robot() {
+    let (b, r) = (0.0025, 0.02);
+    for (x_s, period, t_end) in [(-1.0, 1.0, 1.0), (-19.5, 2.0, 10.0)] {
+        let sets: Vec<String> = vec![
+            "x0=-0.2".into(),
+            "y0=0".into(),
+            "theta0=0".into(),
+            "d=0.2".into(),
+            "set=disc".into(),
+            "rho=50".into(),
+            "reference=line".into(),
+            format!("reference.start=[{x_s}, {b}]"),
+            "reference.velocity=[2, 0]".into(),
+            format!("sample_period={period}"),
+            format!("delay={t_end}"),
+            format!("t_end={t_end}"),
+        ];
+        let s = paper(&sets);
+        let what = format!("{sets:?}");
+        let x = |t: f64| x_s + 2.0 * t;
+        assert!(x(t_end) > r, "{what}: out again");
+        let want = (-(r * r - b * b).sqrt() - x_s) / 2.0;
+        if period == 2.0 {
+            assert!(want > t_end - period / 4.0, "{what}: {want}");
+        }
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert!(run
+            .samples
+            .iter()
+            .all(|x| x.input.v == 0.0 && x.input.omega == 0.0));
+        let got = run.metrics.first_entry.expect("enters");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "{what}: first entry {got} vs {want}"
+        );
+    }
+}
+
+/// The controller samples the schedule at its own instants: on [kT, kT + Δ),
+/// off on [kT + Δ, (k + 1)T). With Ts = 0.01 s, T = 0.1 s and Δ = 0.07 s a
+/// command falls on each kT + Δ, in rounding: it is off there, so the law
+/// switches off at kT + Δ and on at kT, never a sample late.
+#[test]
+fn the_digital_schedule_is_off_from_kt_plus_delta() {
+    let s = paper(&[
+        "theta0=2".into(),
+        "sample_period=0.01".into(),
+        "delay=0".into(),
+        "t_end=2".into(),
+    ]);
+    let (period, width) = (0.1, 0.07);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let phase = |t: f64| t - (t / period).round() * period;
+    let mut offs = 0;
+    for x in &run.transitions {
+        match (x.from, x.to) {
+            (Mode::On, Mode::Off) => {
+                offs += 1;
+                assert!((phase(x.t - width)).abs() < 1e-9, "off at {}", x.t);
+            }
+            (Mode::Off, Mode::On) => assert!(phase(x.t).abs() < 1e-9, "on at {}", x.t),
+            _ => {}
+        }
+    }
+    assert!(offs >= 3, "{offs} off switches: {:?}", run.transitions);
+}

@@ -31,6 +31,17 @@ fn rotate(a: Vec2, r: Vec2) -> Vec2 {
     Vec2::new(a.x * r.x - a.y * r.y, a.x * r.y + a.y * r.x)
 }
 
+/// sin(x)/x, given s = sin(x): its Taylor series where |x| < 1e-4 (exact to
+/// rounding there: the next term is below 1e-27), the quotient elsewhere.
+fn sinc(x: f64, s: f64) -> f64 {
+    if x.abs() < 1e-4 {
+        let x2 = x * x;
+        1.0 - x2 / 6.0 + x2 * x2 / 120.0
+    } else {
+        s / x
+    }
+}
+
 /// The pose and unit heading after moving for `h` seconds from `pose`
 /// (heading `heading` = (cos θ, sin θ)) at time `t0`, with the executed
 /// input `u` and the disturbance `w`: θ turns by Ωh (Ω = ω + w.omega) and M
@@ -48,12 +59,7 @@ fn arc_with_heading(
     let turn = u.omega + w.map_or(0.0, |w| w.omega);
     let half = 0.5 * turn * h;
     let (s, c) = half.sin_cos();
-    let sinc = if half.abs() < 1e-4 {
-        let x2 = half * half;
-        1.0 - x2 / 6.0 + x2 * x2 / 120.0
-    } else {
-        s / half
-    };
+    let sinc = sinc(half, s);
     let half_turn = Vec2::new(c, s);
     let mid = rotate(heading, half_turn);
     let mut m = pose.m + mid * (u.v * h * sinc);
@@ -127,9 +133,14 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
     }
 }
 
-/// Sub-intervals of a segment probed for crossings of the set's boundary and
-/// of |ẽ| = settle_tol.
+/// Sub-intervals a segment that may hold a crossing is first cut into.
 const PROBES: usize = 4;
+
+/// The most points one segment's scan looks at.
+const MAX_SCAN_POINTS: usize = 4096;
+
+/// Sub-intervals shorter than this fraction of their segment are not halved.
+const MIN_SCAN_WIDTH: f64 = 1e-9;
 
 struct Loop<'a> {
     problem: &'a Problem,
@@ -225,55 +236,11 @@ impl Loop<'_> {
         if self.current.is_some_and(|c| c.saturated) {
             m.time_saturated += h;
         }
-        // A bound on |ė| along the arc: |ė| ≤ |v| + |Ω|(|d| + |ẽ|) + |Ṗ| + |drift|,
-        // with |ẽ| ≤ |ẽ(t0)| + 1 as long as bound·h ≤ 1. The probes (and root
-        // finding) run only where a crossing can matter: the first entry into
-        // the set while none was seen (ruled out when g stays above ρ·bound·h
-        // from both ends), and a last downward crossing of settle_tol (a
-        // segment that ends above it needs none; one that starts and ends
-        // below needs them only if the bound lets it reach tol in between).
-        let e0 = self.e.length();
-        let turn = u.omega + self.disturbance.map_or(0.0, |w| w.omega);
-        let bound = 1.01
-            * (u.v.abs() + turn.abs() * (self.problem.robot.d.abs() + e0 + 1.0) + self.rate_bound);
-        let reach = bound * h;
-        let rho = self.problem.controller.rho;
-        let tol = self.settle.tol;
+        // Where on the arc the first entry into the set and the last downward
+        // crossing of settle_tol are looked for: see `scan`.
         let end_state = self.state_at(t1);
         let e_end = self.kinematics(t1, end_state).e;
-        let e1 = e_end.length();
-        let may_enter = self.metrics.first_entry.is_none()
-            && (self.g(e_end) <= 0.0 || self.g(self.e).min(self.g(e_end)) <= rho * reach);
-        let may_settle = e1 < tol && (e0 >= tol || tol - e0.max(e1) <= reach);
-        if reach > 1.0 || may_enter || may_settle {
-            let mut prev = self.e;
-            for k in 1..=PROBES {
-                let ta = t0 + h * (k - 1) as f64 / PROBES as f64;
-                let tb = if k == PROBES {
-                    t1
-                } else {
-                    t0 + h * k as f64 / PROBES as f64
-                };
-                let e = if k == PROBES {
-                    e_end
-                } else {
-                    self.error_at(tb)
-                };
-                if self.metrics.first_entry.is_none() && self.g(e) <= 0.0 {
-                    // −g goes from < 0 to ≥ 0: the first instant in the set.
-                    let root = illinois(|t| -self.g(self.error_at(t)), ta, tb, 1e-13);
-                    self.metrics.first_entry = Some(root);
-                }
-                if self.settle.above && e.length() < tol && prev.length() >= tol {
-                    let root = illinois(|t| tol - self.error_at(t).length(), ta, tb, 1e-12);
-                    self.settle.candidate = Some(root);
-                }
-                self.settle.observe(e.length());
-                prev = e;
-            }
-        } else {
-            self.settle.observe(e_end.length());
-        }
+        self.scan(u, (t0, self.e), (t1, e_end));
         // Samples in [t0, t1), from the closed form.
         out.emit_until(t1, false, |ts| self.sample(ts));
         let (end, heading) = end_state;
@@ -286,6 +253,88 @@ impl Loop<'_> {
         self.t = t1;
         self.segments += 1;
         Ok(())
+    }
+
+    /// Looks along the current arc from `a` to `b` (times with their true
+    /// errors) for the first entry into the set, while none was seen, and for
+    /// the last downward crossing of settle_tol, and feeds the settling
+    /// tracker every point it looks at, in time order.
+    ///
+    /// Along a held arc |d|ẽ|/dt| = |Ṗ − Ṅ| ≤ a = |v| + |Ω||d| + max|Ṗ| +
+    /// max|drift|, and the body-frame error turns as well: |ė| ≤ a + |Ω||ẽ|
+    /// with |ẽ| ≤ |ẽ(t0)| + a·h, so g = ρ‖ẽ‖ − 1 changes at most at
+    /// ρ(a + |Ω|(|ẽ(t0)| + a·h)) (both with 1 % on top for rounding). Between
+    /// two points outside the set where g(ta) + g(tb) exceeds that rate times
+    /// tb − ta, g cannot reach 0; between two points below settle_tol where
+    /// (tol − |ẽ(ta)|) + (tol − |ẽ(tb)|) exceeds a·(tb − ta), |ẽ| cannot reach
+    /// tol. A segment where neither rule settles it is cut into quarters, and
+    /// any sub-interval where a rule does not settle it is halved, left first,
+    /// until one does, it is shorter than `MIN_SCAN_WIDTH` of the segment, or
+    /// `MAX_SCAN_POINTS` have been looked at. The crossings themselves are
+    /// located by Illinois between the two points around them.
+    fn scan(&mut self, u: Input, a: (f64, Vec2), b: (f64, Vec2)) {
+        let h = b.0 - a.0;
+        let turn = (u.omega + self.disturbance.map_or(0.0, |w| w.omega)).abs();
+        let rate = u.v.abs() + turn * self.problem.robot.d.abs() + self.rate_bound;
+        let lip_e = 1.01 * rate;
+        let rho = self.problem.controller.rho;
+        let lip_g = 1.01 * rho * (rate + turn * (a.1.length() + rate * h));
+        let tol = self.settle.tol;
+        // A segment that ends above tol resets the settling candidate anyway.
+        let settle_matters = b.1.length() < tol;
+        let may_hide = |lp: &Self, a: (f64, Vec2), b: (f64, Vec2)| -> bool {
+            let w = b.0 - a.0;
+            let (ga, gb) = (lp.g(a.1), lp.g(b.1));
+            let enter =
+                lp.metrics.first_entry.is_none() && ga > 0.0 && gb > 0.0 && ga + gb <= lip_g * w;
+            let (ea, eb) = (a.1.length(), b.1.length());
+            let rise =
+                settle_matters && ea < tol && eb < tol && (tol - ea) + (tol - eb) <= lip_e * w;
+            enter || rise
+        };
+        let crosses = self.metrics.first_entry.is_none() && self.g(b.1) <= 0.0
+            || self.settle.above && settle_matters;
+        // Upcoming points, the next one last.
+        let mut upcoming = vec![b];
+        if crosses || may_hide(self, a, b) {
+            for k in (1..PROBES).rev() {
+                let t = a.0 + h * k as f64 / PROBES as f64;
+                upcoming.push((t, self.error_at(t)));
+            }
+        }
+        let mut looked = upcoming.len();
+        let mut prev = a;
+        while let Some(&next) = upcoming.last() {
+            if looked < MAX_SCAN_POINTS
+                && next.0 - prev.0 > MIN_SCAN_WIDTH * h
+                && may_hide(self, prev, next)
+            {
+                let t = 0.5 * (prev.0 + next.0);
+                upcoming.push((t, self.error_at(t)));
+                looked += 1;
+                continue;
+            }
+            upcoming.pop();
+            self.look_at(prev, next);
+            prev = next;
+        }
+    }
+
+    /// The sub-interval from `a` to `b` of the current arc, in time order:
+    /// the first entry if `b` is the first point inside the set, the
+    /// settling candidate if |ẽ| comes down through tol in it.
+    fn look_at(&mut self, (ta, ea): (f64, Vec2), (tb, eb): (f64, Vec2)) {
+        if self.metrics.first_entry.is_none() && self.g(eb) <= 0.0 {
+            // −g goes from < 0 to ≥ 0: the first instant in the set.
+            let root = illinois(|t| -self.g(self.error_at(t)), ta, tb, 1e-13);
+            self.metrics.first_entry = Some(root);
+        }
+        let tol = self.settle.tol;
+        if self.settle.above && eb.length() < tol && ea.length() >= tol {
+            let root = illinois(|t| tol - self.error_at(t).length(), ta, tb, 1e-12);
+            self.settle.candidate = Some(root);
+        }
+        self.settle.observe(eb.length());
     }
 
     /// Command `c` starts acting now.
@@ -414,4 +463,31 @@ pub(crate) fn simulate_digital(
             events: lp.commands,
         },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Below 1e-4 the series agrees with sin(x)/x (which rounds twice) to
+    /// 2 ulp, at x = 0 it is 1, and above it is the quotient itself.
+    #[test]
+    fn sinc_is_sin_over_x_to_rounding() {
+        assert_eq!(sinc(0.0, 0.0), 1.0);
+        for x in [9.999e-5_f64, -9.5e-5, 7e-5, 3e-5, 1e-5, 1e-7] {
+            let quotient = x.sin() / x;
+            let series = sinc(x, x.sin());
+            assert!(
+                (series - quotient).abs() <= 2.0 * f64::EPSILON,
+                "x = {x:e}: {series} vs {quotient}"
+            );
+            // Where x²/6 is far above the tolerance, the series is used.
+            if x.abs() >= 1e-5 {
+                assert!(1.0 - series > 1e-11, "x = {x:e}");
+            }
+        }
+        for x in [1e-4_f64, 0.3, -2.0] {
+            assert_eq!(sinc(x, x.sin()), x.sin() / x);
+        }
+    }
 }
