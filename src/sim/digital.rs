@@ -152,8 +152,10 @@ struct Loop<'a> {
     heading: Vec2,
     /// The true error at (t, pose).
     e: Vec2,
-    /// max |Ṗ| + max |drift|: bounds the error's rate with the input.
+    /// sup|Ṗ| + sup|drift|: bounds the error's rate with the input.
     rate_bound: f64,
+    /// sup|P̈| + sup|ẇ| (the drift's rate of change).
+    accel_bound: f64,
     /// The command in effect (`None` before the first acts).
     current: Option<Command>,
     mode: Mode,
@@ -162,6 +164,8 @@ struct Loop<'a> {
     settle: Settle,
     segments: u64,
     commands: u64,
+    /// `scan`'s points still to look at (kept to reuse its allocation).
+    upcoming: Vec<(f64, Vec2)>,
 }
 
 impl Loop<'_> {
@@ -273,17 +277,41 @@ impl Loop<'_> {
     /// `MAX_SCAN_POINTS` have been looked at. The crossings themselves are
     /// located by Illinois between the two points around them.
     fn scan(&mut self, u: Input, a: (f64, Vec2), b: (f64, Vec2)) {
-        let h = b.0 - a.0;
-        let turn = (u.omega + self.disturbance.map_or(0.0, |w| w.omega)).abs();
-        let rate = u.v.abs() + turn * self.problem.robot.d.abs() + self.rate_bound;
-        let lip_e = 1.01 * rate;
-        let rho = self.problem.controller.rho;
-        let lip_g = 1.01 * rho * (rate + turn * (a.1.length() + rate * h));
         let tol = self.settle.tol;
         // A segment that ends above tol resets the settling candidate anyway.
         let settle_matters = b.1.length() < tol;
+        if self.metrics.first_entry.is_some() && !settle_matters {
+            self.settle.observe(b.1.length());
+            return;
+        }
+        let h = b.0 - a.0;
+        let d = self.problem.robot.d;
+        let turn = u.omega + self.disturbance.map_or(0.0, |w| w.omega);
+        // |Ṗ − Ṅ| on the arc: at most `rate` anywhere, and at most
+        // r0 + accel·(t − t0) from its value r0 at t0, since |P̈| ≤ a_max and
+        // N̈ = vΩ·i⊥ − dΩ²·i + ẇ.
+        let rate = u.v.abs() + turn.abs() * d.abs() + self.rate_bound;
+        let accel = self.accel_bound + turn.abs() * (u.v.abs() + d.abs() * turn.abs());
+        let drift0 = self
+            .disturbance
+            .map_or(Vec2::ZERO, |w| w.drift_in_world(a.0));
+        let heading_perp = Vec2::new(-self.heading.y, self.heading.x);
+        let n_dot = self.heading * u.v + heading_perp * (d * turn) + drift0;
+        let r0 = (self.problem.reference.velocity(a.0) - n_dot).length();
+        let rho = self.problem.controller.rho;
+        let e0 = a.1.length();
+        // The rates of |ẽ| and of g on [t0, tb] (1 % on top for rounding).
+        let lips = move |tb: f64| {
+            let since = tb - a.0;
+            let lip_e = 1.01 * rate.min(r0 + accel * since);
+            (
+                lip_e,
+                rho * (lip_e + 1.01 * turn.abs() * (e0 + lip_e * since)),
+            )
+        };
         let may_hide = |lp: &Self, a: (f64, Vec2), b: (f64, Vec2)| -> bool {
             let w = b.0 - a.0;
+            let (lip_e, lip_g) = lips(b.0);
             let (ga, gb) = (lp.g(a.1), lp.g(b.1));
             let enter =
                 lp.metrics.first_entry.is_none() && ga > 0.0 && gb > 0.0 && ga + gb <= lip_g * w;
@@ -295,7 +323,9 @@ impl Loop<'_> {
         let crosses = self.metrics.first_entry.is_none() && self.g(b.1) <= 0.0
             || self.settle.above && settle_matters;
         // Upcoming points, the next one last.
-        let mut upcoming = vec![b];
+        let mut upcoming = std::mem::take(&mut self.upcoming);
+        upcoming.clear();
+        upcoming.push(b);
         if crosses || may_hide(self, a, b) {
             for k in (1..PROBES).rev() {
                 let t = a.0 + h * k as f64 / PROBES as f64;
@@ -318,6 +348,7 @@ impl Loop<'_> {
             self.look_at(prev, next);
             prev = next;
         }
+        self.upcoming = upcoming;
     }
 
     /// The sub-interval from `a` to `b` of the current arc, in time order:
@@ -389,6 +420,9 @@ pub(crate) fn simulate_digital(
     let drift_bound = disturbance.map_or(0.0, |w| {
         Vec2::new(w.vx, w.vy).length() + Vec2::new(w.vx_amp, w.vy_amp).length()
     });
+    let drift_accel = disturbance.map_or(0.0, |w| {
+        std::f64::consts::TAU * w.frequency.abs() * Vec2::new(w.vx_amp, w.vy_amp).length()
+    });
     let mut lp = Loop {
         problem,
         opts,
@@ -399,6 +433,7 @@ pub(crate) fn simulate_digital(
         e: kin0.e,
         // v_max bounds each component of Ṗ: |Ṗ| ≤ √2·v_max.
         rate_bound: std::f64::consts::SQRT_2 * problem.reference.v_max() + drift_bound,
+        accel_bound: problem.reference.a_max() + drift_accel,
         current: None,
         mode: Mode::Off,
         metrics,
@@ -406,6 +441,7 @@ pub(crate) fn simulate_digital(
         settle: Settle::new(kin0.e.length(), opts.settle_tol),
         segments: 0,
         commands: 0,
+        upcoming: Vec::new(),
     };
     let mut out = Output::new(sink, n as usize, opts.sample_dt);
     let mut pending: VecDeque<Command> = VecDeque::new();

@@ -135,6 +135,23 @@ impl Reference {
         }
     }
 
+    /// A bound on the acceleration, sup_t |P̈(t)|: exact for the circles and
+    /// the line, ω²·√(a² + 4b²) for the figure-eight (whose ẍ and ÿ do not
+    /// peak together).
+    pub fn a_max(&self) -> f64 {
+        match *self {
+            Reference::PaperCircle => 0.1,
+            Reference::Circle { radius, rate, .. } => (radius * rate * rate).abs(),
+            Reference::Line { .. } => 0.0,
+            Reference::FigureEight {
+                half_width,
+                height,
+                rate,
+                ..
+            } => rate * rate * half_width.hypot(2.0 * height),
+        }
+    }
+
     /// The period of the motion in seconds, if it is periodic (`None` for a line).
     pub fn period(&self) -> Option<f64> {
         match *self {
@@ -234,6 +251,30 @@ mod tests {
             }
             assert!(seen <= r.v_max() * (1.0 + 1e-12), "{r:?}");
             assert!(seen >= r.v_max() * (1.0 - 1e-6), "{r:?}: {seen}");
+        }
+    }
+
+    /// a_max bounds |P̈| (by central differences of the velocity over a
+    /// period) and is attained by the circles and the line; the figure-
+    /// eight's bound is within 5 % of its supremum for these sizes.
+    #[test]
+    fn a_max_bounds_the_acceleration() {
+        for r in all() {
+            let span = r.period().unwrap_or(1.0);
+            let h = 1e-5 * span;
+            let mut seen: f64 = 0.0;
+            for i in 0..20_000 {
+                let t = i as f64 * 5e-5 * span;
+                let a = (r.velocity(t + h) - r.velocity(t - h)) * (0.5 / h);
+                seen = seen.max(a.length());
+            }
+            assert!(seen <= r.a_max() * (1.0 + 1e-6) + 1e-12, "{r:?}: {seen}");
+            let slack = if matches!(r, Reference::FigureEight { .. }) {
+                1.05
+            } else {
+                1.0 + 1e-6
+            };
+            assert!(r.a_max() <= seen * slack + 1e-12, "{r:?}: {seen}");
         }
     }
 
