@@ -8,6 +8,7 @@
 # corpus they read, and the integration tests that use only those two modules:
 #   accuracy.rs, closed_form.rs, properties.rs, fuzz_corpus.rs,
 #   digital_metrics.rs, solver_stats.rs, disturbance_rate.rs, event_location.rs,
+#   limits.rs,
 #   and robot.rs
 #   without its two tests that run the binary or the app
 #   (cli_rejects_a_bad_limit_with_exit_2_and_writes_nothing,
@@ -46,7 +47,7 @@ cp -r "$repo/assets/scenarios" "$h/assets/"
 cp "$repo/fuzz/src/inputs.rs" "$h/fuzz/src/"
 cp -r "$repo/fuzz/corpus" "$h/fuzz/"
 cp "$repo/Cargo.lock" "$h/"
-for t in accuracy closed_form properties fuzz_corpus digital_metrics solver_stats disturbance_rate event_location; do
+for t in accuracy closed_form properties fuzz_corpus digital_metrics solver_stats disturbance_rate event_location limits; do
     cp "$repo/tests/$t.rs" "$h/tests/"
 done
 cp "$repo/tests/common/reference.rs" "$h/tests/common/"
@@ -74,7 +75,7 @@ fi
     echo "//! The harness's integration tests, one binary (built by scripts/mutants.sh)."
     echo "// (Two of the files load tests/common as their own module.)"
     echo "#![allow(clippy::duplicate_mod)]"
-    for t in accuracy closed_form properties fuzz_corpus robot digital_metrics solver_stats disturbance_rate event_location; do
+    for t in accuracy closed_form properties fuzz_corpus robot digital_metrics solver_stats disturbance_rate event_location limits; do
         printf '\n#[path = "%s.rs"]\nmod %s;\n' "$t" "$t"
     done
 } > "$h/tests/harness.rs"

@@ -200,8 +200,9 @@ fn bad_input_is_rejected_clearly_and_nothing_is_written() {
             vec!["--set".into(), "schedule.widths=[0.05]".into()],
             &["schedule.widths", "periodic"],
         ),
-        // Magnitudes whose products overflow, and settings too stiff for the
-        // step budget: refused at once, naming the key and the time scale.
+        // Magnitudes whose products overflow, and a setting too stiff for the
+        // step budget: refused at once, naming the key and the time scale
+        // (tests/limits.rs has the other stiff settings).
         (
             vec!["--set".into(), "x0=1e300".into()],
             &["robot.x0", "1e300", "magnitude"],
@@ -215,19 +216,6 @@ fn bad_input_is_rejected_clearly_and_nothing_is_written() {
                 "time scale 1e-9 s",
                 "max_steps",
             ],
-        ),
-        (
-            vec!["--set".into(), "k2=1e12".into()],
-            &["controller.k2", "1e12", "time scale 5e-12 s", "max_steps"],
-        ),
-        (
-            vec!["--set".into(), "d=1e-9".into()],
-            &["robot.d", "1e-9", "v_max/|d|", "time scale 1e-8 s"],
-        ),
-        (
-            vec!["--set".into(), "d=1e9".into()],
-            // (N starts 1e9 m ahead, outside Ωρ: the on phases' |d|k2/Δ rules.)
-            &["robot.d", "1e9", "|d|·k2", "time scale 7e-11 s"],
         ),
     ];
     for (args, needles) in cases {

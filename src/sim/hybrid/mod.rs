@@ -323,7 +323,8 @@ mod tests {
     use super::*;
 
     /// A period breaks a bound only when its ratio is more than 1e-9
-    /// (relative) over it: rounding at the bound is not a break.
+    /// (relative) over it: rounding at the bound is not a break, nor is a
+    /// ratio at exactly bound·(1 + 1e-9).
     #[test]
     fn a_period_breaks_a_bound_only_beyond_rounding() {
         let at = |ratio: f64| PeriodContraction {
@@ -343,6 +344,8 @@ mod tests {
             assert!(!breaks(at(0.5 * bound)), "{bound}");
             assert!(!breaks(at(bound)), "{bound}");
             assert!(!breaks(at(bound * (1.0 + 5e-10))), "{bound}");
+            // The edge itself is not a break.
+            assert!(!breaks(at(bound * (1.0 + 1e-9))), "{bound}");
             assert!(breaks(at(bound * (1.0 + 2e-9))), "{bound}");
         }
     }
