@@ -246,7 +246,7 @@ fn the_digital_counters_count_commands_and_segments() {
         let run = simulate(&s.problem, &s.options).unwrap();
         assert_eq!(run.stats.events, acted, "{sets:?}: {:?}", run.stats);
         assert!(run.stats.accepted >= acted, "{sets:?}: {:?}", run.stats);
-        assert_eq!((run.stats.rejected, run.stats.evaluations), (0, 0));
+        assert_eq!(run.stats.rejected, 0);
     }
 }
 
@@ -311,22 +311,29 @@ fn a_first_entry_while_turning_in_place_is_found() {
 }
 
 /// A reference faster than the robot's bound on |ė| would allow if its speed
-/// were misjudged: P = (x_s + 2t, 0.0025) sweeps at 2 m/s past a still N at
-/// the origin (the first command acts at t_end), into and out of the disc
-/// |P − N| ≤ 0.02. 1. One arc [0, 1]. 2. Five arcs of 2 s; the entry lies in
-/// the last quarter of the last one, [8, 10], so its root is looked for in
-/// [9.5, 10].
+/// were misjudged: P = (x_s + 2t, b) sweeps at 2 m/s past a still N at the
+/// origin (the first command acts at t_end), into and out of the disc
+/// |P − N| ≤ 1/ρ. 1. One arc [0, 1], ρ = 50, b = 2.5 mm. 2. Five arcs of 2 s;
+/// the entry lies in the last quarter of the last one, [8, 10], so its root
+/// is looked for in [9.5, 10]. 3. ρ = 1000, b = 0.5 mm, P passing N at
+/// t = 0.375, between two quarter points: there g(ta) + g(tb) = 498 and P
+/// moves 0.5 m, so a bound on |Ṗ| 1 % below the true 2 m/s would rule the
+/// quarter out (ρ·1.98·0.25 < 498) and skip the entry.
 #[test]
 fn a_fast_reference_is_caught_passing_a_still_robot() {
-    let (b, r) = (0.0025, 0.02);
-    for (x_s, period, t_end) in [(-1.0, 1.0, 1.0), (-19.5, 2.0, 10.0)] {
+    for (x_s, period, t_end, rho, b) in [
+        (-1.0, 1.0, 1.0, 50.0, 0.0025),
+        (-19.5, 2.0, 10.0, 50.0, 0.0025),
+        (-0.75, 1.0, 1.0, 1000.0, 0.0005),
+    ] {
+        let r = 1.0 / rho;
         let sets: Vec<String> = vec![
             "x0=-0.2".into(),
             "y0=0".into(),
             "theta0=0".into(),
             "d=0.2".into(),
             "set=disc".into(),
-            "rho=50".into(),
+            format!("rho={rho}"),
             "reference=line".into(),
             format!("reference.start=[{x_s}, {b}]"),
             "reference.velocity=[2, 0]".into(),
@@ -382,4 +389,26 @@ fn the_digital_schedule_is_off_from_kt_plus_delta() {
         }
     }
     assert!(offs >= 3, "{offs} off switches: {:?}", run.transitions);
+}
+
+/// The crossing search is cheap where nothing can cross: `evaluations`
+/// counts its evaluations of the error inside held arcs. The GRITSbot preset
+/// (never settles to 1 mm) scans only until its first entry; the TurtleBot3
+/// preset settles at 11.7 s and then every segment that ends below tol is
+/// scanned, and almost all are ruled out from their two ends: fewer
+/// evaluations than a tenth of the segments (34 of 900, 19 of 607 here).
+#[test]
+fn the_crossing_search_costs_few_evaluations() {
+    for name in ["turtlebot3", "gritsbot"] {
+        let s = Scenario::shipped(name, &[]).unwrap();
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert!(run.metrics.first_entry.is_some(), "{name}");
+        assert_eq!(run.metrics.settling_time.is_some(), name == "turtlebot3");
+        assert!(run.stats.evaluations > 0, "{name}: {:?}", run.stats);
+        assert!(
+            run.stats.evaluations * 10 <= run.stats.accepted,
+            "{name}: {:?}",
+            run.stats
+        );
+    }
 }

@@ -125,3 +125,27 @@ fn a_run_that_never_enters_is_charged_each_switch() {
     // And it is a low estimate of the steps taken.
     assert!(est <= run.stats.accepted as f64, "{est} vs {:?}", run.stats);
 }
+
+/// A fast schedule with gains that close nothing: every period of the run is
+/// spent outside, 2 switching instants each, 1.2e7 in 60 s, over the budget
+/// of 1e7 steps: the period is named, with its rate 1/T.
+#[test]
+fn too_many_switching_instants_name_the_period() {
+    let err = refusal(&[
+        "theta0=2",
+        "k1=1e-7",
+        "k2=1e-7",
+        "period=1e-5",
+        "width=7e-6",
+        "t_end=60",
+    ]);
+    for needle in [
+        "schedule.period",
+        "1e-5",
+        "two switching instants",
+        "rate is 100000 1/s",
+        "time scale 1e-5 s",
+    ] {
+        assert!(err.contains(needle), "{err:?} should mention {needle:?}");
+    }
+}

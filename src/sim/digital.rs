@@ -13,6 +13,7 @@
 //! closed-form displacement. Samples, first entry and settling are read
 //! off these arcs (crossings by root finding on the closed form).
 
+use std::cell::Cell;
 use std::collections::VecDeque;
 
 use glam::DVec2 as Vec2;
@@ -166,6 +167,8 @@ struct Loop<'a> {
     commands: u64,
     /// `scan`'s points still to look at (kept to reuse its allocation).
     upcoming: Vec<(f64, Vec2)>,
+    /// Evaluations of the error along an arc by the crossing search.
+    evaluations: Cell<u64>,
 }
 
 impl Loop<'_> {
@@ -199,6 +202,7 @@ impl Loop<'_> {
 
     /// The true error at t on the current arc.
     fn error_at(&self, t: f64) -> Vec2 {
+        self.evaluations.set(self.evaluations.get() + 1);
         self.kinematics(t, self.state_at(t)).e
     }
 
@@ -442,6 +446,7 @@ pub(crate) fn simulate_digital(
         segments: 0,
         commands: 0,
         upcoming: Vec::new(),
+        evaluations: Cell::new(0),
     };
     let mut out = Output::new(sink, n as usize, opts.sample_dt);
     let mut pending: VecDeque<Command> = VecDeque::new();
@@ -495,7 +500,7 @@ pub(crate) fn simulate_digital(
         stats: SolverStats {
             accepted: lp.segments,
             rejected: 0,
-            evaluations: 0,
+            evaluations: lp.evaluations.get(),
             events: lp.commands,
         },
     })

@@ -180,7 +180,8 @@ pub struct SolverStats {
     pub accepted: u64,
     /// Rejected steps.
     pub rejected: u64,
-    /// Right-hand-side evaluations.
+    /// Right-hand-side evaluations (in the digital loop, which needs none:
+    /// evaluations of the closed-form error by its crossing search).
     pub evaluations: u64,
     /// Located events (boundary crossings and sliding exits).
     pub events: u64,
