@@ -250,38 +250,79 @@ fn the_digital_counters_count_commands_and_segments() {
     }
 }
 
-/// A robot that turns in place for one held command: N = M + d·(cos θ, sin θ)
-/// on a circle of radius |d| about M = 0, a still reference P = (d, ẽy(0)),
-/// ẽ(0) = (0, ẽy(0)), so the law commands v = 0 and ω = (k2/Δ)·ẽy(0). N swings
-/// through the disc |P − N| ≤ 1/ρ and out again inside the one arc [0, 1]
-/// (the next command would act at t = 1 = t_end): neither end is inside,
-/// and the first entry is found, to the time of the closed form
-/// |P − N(t)| with θ(t) = Ωt. Each case sits where a bound on |ė| that
-/// forgot the turn (|Ω|·(|d| + |ẽ| + 1)), or shrank it past the factor of
-/// two the probes allow, would skip the arc. In the second case half the
-/// turn is a disturbance's.
+/// A robot that turns in place for one held command, M = 0 and v = 0: N =
+/// d·(cos θ, sin θ) swings on its circle while P(t) = P(0) + V·t moves on a
+/// line, and the gains are chosen so that the law commands exactly v = 0 and
+/// the turn rate wanted (k1 from v = (k1/Δ)ẽx + h1 = 0 where ẽx ≠ 0, k2 from
+/// ω = (k2/Δ)ẽy·sgn d + h2/d). N passes through the disc |P − N| ≤ 1/ρ and
+/// out again inside the one arc [0, 1] (the next command would act at
+/// t = 1 = t_end): neither end is inside, and the first entry is found, to
+/// the closed form's time. Each case sits where a bound on |Ṗ − Ṅ| that
+/// misjudged one of its terms would rule the arc out:
+/// 1–4. a still P: the turn's |Ω||d| (2: half of it a disturbance's turn),
+///    with slack under a factor of two only where d or ρ is large;
+/// 5. θ(0) = π/2 and P moving against N's initial velocity: Ṅ(0) with the
+///    heading's normal flipped would match Ṗ;
+/// 6, 7. P moving with N's initial velocity, so |Ṗ − Ṅ| starts near 0 and
+///    grows with N's centripetal acceleration dΩ² (a gap that closes as
+///    −0.1 + dΩ²t²/2).
 #[test]
 fn a_first_entry_while_turning_in_place_is_found() {
     let width = 0.07;
-    // (d, ẽy(0), ρ, Ω, of which the disturbance's)
-    for (d, ey, rho, turn, drift) in [
-        (0.2, 0.05, 50.0, 0.6, 0.0),
-        (0.2, 0.05, 50.0, 0.6, 0.3),
-        (5.0, 0.02, 200.0, 0.01, 0.0),
-        (0.05, 0.01, 200.0, 0.5, 0.0),
+    let half_pi = std::f64::consts::FRAC_PI_2;
+    // (θ0, d, ẽ(0), V, Ω, of which the disturbance's, ρ)
+    let v_ff = |d: f64, omega: f64, ey: f64| (0.001, d * omega - 0.001 * d * ey.signum());
+    for (theta0, d, e0, v, turn, drift, rho) in [
+        (0.0, 0.2, (0.0, 0.05), (0.0, 0.0), 0.6, 0.0, 50.0),
+        (0.0, 0.2, (0.0, 0.05), (0.0, 0.0), 0.6, 0.3, 50.0),
+        (0.0, 5.0, (0.0, 0.02), (0.0, 0.0), 0.01, 0.0, 200.0),
+        (0.0, 0.05, (0.0, 0.01), (0.0, 0.0), 0.5, 0.0, 200.0),
+        (half_pi, 0.2, (0.0, 0.05), (0.12, 0.0), 0.6, 0.0, 50.0),
+        (
+            0.0,
+            0.5,
+            (-0.1, -0.024),
+            v_ff(0.5, 2.0, -0.024),
+            2.0,
+            0.0,
+            200.0,
+        ),
+        (
+            0.0,
+            3.0,
+            (-0.3, -0.048),
+            v_ff(3.0, 3.0, -0.048),
+            3.0,
+            0.0,
+            200.0,
+        ),
     ] {
-        let k2 = (turn - drift) * width / ey;
+        let heading = glam::DVec2::new(f64::cos(theta0), f64::sin(theta0));
+        let normal = glam::DVec2::new(-heading.y, heading.x);
+        let v = glam::DVec2::new(v.0, v.1);
+        let e0 = glam::DVec2::new(e0.0, e0.1);
+        let h = glam::DVec2::new(v.dot(heading), v.dot(normal));
+        let k1 = if e0.x != 0.0 {
+            -h.x * width / e0.x
+        } else {
+            0.2
+        };
+        let k2 = (turn - drift - h.y / d) * width / (e0.y * d.signum());
+        assert!(k1 > 0.0 && k2 > 0.0, "k1 {k1}, k2 {k2}");
+        let n0 = heading * d;
+        let p0 = n0 + heading * e0.x + normal * e0.y;
         let sets: Vec<String> = vec![
             "x0=0".into(),
             "y0=0".into(),
-            "theta0=0".into(),
+            format!("theta0={theta0}"),
             format!("d={d}"),
             "set=disc".into(),
             format!("rho={rho}"),
+            format!("k1={k1}"),
             format!("k2={k2}"),
             "reference=line".into(),
-            format!("reference.start=[{d}, {ey}]"),
-            "reference.velocity=[0, 0]".into(),
+            format!("reference.start=[{}, {}]", p0.x, p0.y),
+            format!("reference.velocity=[{}, {}]", v.x, v.y),
             format!("disturbance.omega={drift}"),
             "sample_period=1".into(),
             "delay=0".into(),
@@ -291,16 +332,19 @@ fn a_first_entry_while_turning_in_place_is_found() {
         let what = format!("{sets:?}");
         let r = 1.0 / rho;
         let dist = |t: f64| {
-            let n = glam::DVec2::new(d * (turn * t).cos(), d * (turn * t).sin());
-            (glam::DVec2::new(d, ey) - n).length()
+            let angle = theta0 + turn * t;
+            let n = glam::DVec2::new(angle.cos(), angle.sin()) * d;
+            (p0 + v * t - n).length()
         };
         assert!(dist(0.0) > r && dist(1.0) > r, "{what}: both ends outside");
-        let closest = ey.atan2(d) / turn;
-        assert!(dist(closest) < 0.9 * r, "{what}: passes through");
-        let want = bisect(|t| dist(t) <= r, 0.0, closest);
+        let steps = 100_000;
+        let first_in = (1..=steps)
+            .find(|&i| dist(i as f64 / steps as f64) <= 0.9 * r)
+            .unwrap_or_else(|| panic!("{what}: passes through"));
+        let want = bisect(|t| dist(t) <= r, 0.0, first_in as f64 / steps as f64);
         let run = simulate(&s.problem, &s.options).unwrap();
         let u = run.samples[0].input;
-        assert_eq!(u.v, 0.0, "{what}");
+        assert!(u.v.abs() < 1e-12, "{what}: {u:?}");
         assert!((u.omega - (turn - drift)).abs() < 1e-12, "{what}: {u:?}");
         let got = run.metrics.first_entry.expect("enters");
         assert!(
@@ -318,13 +362,16 @@ fn a_first_entry_while_turning_in_place_is_found() {
 /// is looked for in [9.5, 10]. 3. ρ = 1000, b = 0.5 mm, P passing N at
 /// t = 0.375, between two quarter points: there g(ta) + g(tb) = 498 and P
 /// moves 0.5 m, so a bound on |Ṗ| 1 % below the true 2 m/s would rule the
-/// quarter out (ρ·1.98·0.25 < 498) and skip the entry.
+/// quarter out (ρ·1.98·0.25 < 498) and skip the entry. 4. As 1, with P at
+/// 1 m/s and M drifting at −1 m/s: Ṅ is the drift, and with its sign
+/// flipped it would match Ṗ.
 #[test]
 fn a_fast_reference_is_caught_passing_a_still_robot() {
-    for (x_s, period, t_end, rho, b) in [
-        (-1.0, 1.0, 1.0, 50.0, 0.0025),
-        (-19.5, 2.0, 10.0, 50.0, 0.0025),
-        (-0.75, 1.0, 1.0, 1000.0, 0.0005),
+    for (x_s, period, t_end, rho, b, w) in [
+        (-1.0, 1.0, 1.0, 50.0, 0.0025, 0.0),
+        (-19.5, 2.0, 10.0, 50.0, 0.0025, 0.0),
+        (-0.75, 1.0, 1.0, 1000.0, 0.0005, 0.0),
+        (-1.0, 1.0, 1.0, 50.0, 0.0025, 1.0),
     ] {
         let r = 1.0 / rho;
         let sets: Vec<String> = vec![
@@ -336,7 +383,8 @@ fn a_fast_reference_is_caught_passing_a_still_robot() {
             format!("rho={rho}"),
             "reference=line".into(),
             format!("reference.start=[{x_s}, {b}]"),
-            "reference.velocity=[2, 0]".into(),
+            format!("reference.velocity=[{}, 0]", 2.0 - w),
+            format!("disturbance.vx={}", -w),
             format!("sample_period={period}"),
             format!("delay={t_end}"),
             format!("t_end={t_end}"),
@@ -411,4 +459,81 @@ fn the_crossing_search_costs_few_evaluations() {
             run.stats
         );
     }
+}
+
+/// Two arcs where the error reaches the set in a way only one term of the
+/// bound on g's rate covers. 1. Box set, the robot turning in place at
+/// Ω = 1.2 rad/s (k1 = 1e-12, so v ≈ 0) while P rides a circle of radius d
+/// about M + (0.025, 0), so P − N is constant in the world frame and |ẽ|
+/// never changes: ẽ(t) = 0.025·(cos Ωt, −sin Ωt) turns into the box
+/// ‖ẽ‖∞ ≤ 0.02 at cos Ωt = 0.8 and out again at sin Ωt = 0.8, both within
+/// the arc; only the frame's turn |Ω||ẽ| moves g. 2. A still robot on a
+/// still disc set whose M sways with the drift vy = sin(2π·10t) m/s: N
+/// rises to 2A = 2/(20π) m and back within the arc [0, 0.2] and dips into
+/// |P − N| ≤ 0.01 around P = (0.005, 0.025); |Ṗ − Ṅ| starts at 0 and grows
+/// at the drift's 2π·10 m/s².
+#[test]
+fn the_error_turning_or_swaying_into_the_set_is_found() {
+    let omega = 1.2;
+    let circle = [
+        "x0=0",
+        "y0=0",
+        "theta0=0",
+        "d=0.001",
+        "rho=50",
+        "k1=1e-12",
+        "k2=0.2",
+        "reference=circle",
+        "reference.center=[0.025, 0]",
+        "reference.radius=0.001",
+        "reference.rate=1.2",
+        "reference.phase=0",
+        "sample_period=1",
+        "delay=0",
+        "t_end=1",
+    ];
+    let s = paper(&circle.map(String::from));
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let u = run.samples[0].input;
+    assert!(
+        u.v.abs() < 1e-12 && (u.omega - omega).abs() < 1e-12,
+        "{u:?}"
+    );
+    let c = &s.problem.controller;
+    assert!(c.set.g(c.rho, run.samples[0].e) > 0.0);
+    assert!(c.set.g(c.rho, run.samples.last().unwrap().e) > 0.0);
+    let want = 0.8_f64.acos() / omega;
+    let got = run.metrics.first_entry.expect("enters");
+    assert!((got - want).abs() < 1e-9, "turning: {got} vs {want}");
+
+    let (f, r) = (10.0, 0.01);
+    let tau = std::f64::consts::TAU;
+    let sway = [
+        "x0=-0.2",
+        "y0=0",
+        "theta0=0",
+        "d=0.2",
+        "set=disc",
+        "rho=100",
+        "reference=line",
+        "reference.start=[0.005, 0.025]",
+        "reference.velocity=[0, 0]",
+        "disturbance.vy_amp=1",
+        "disturbance.frequency=10",
+        "sample_period=0.2",
+        "delay=0.2",
+        "t_end=0.2",
+    ];
+    let s = paper(&sway.map(String::from));
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let n_y = |t: f64| (1.0 - (tau * f * t).cos()) / (tau * f);
+    let dist = |t: f64| glam::DVec2::new(0.005, 0.025 - n_y(t)).length();
+    assert!(dist(0.0) > r && dist(0.2) > r);
+    let first_in = (1..=20_000)
+        .map(|i| i as f64 * 1e-5)
+        .find(|&t| dist(t) <= 0.9 * r)
+        .expect("dips in");
+    let want = bisect(|t| dist(t) <= r, 0.0, first_in);
+    let got = run.metrics.first_entry.expect("enters");
+    assert!((got - want).abs() < 1e-9, "swaying: {got} vs {want}");
 }
