@@ -255,17 +255,18 @@ fn the_digital_counters_count_commands_and_segments() {
 /// line, and the gains are chosen so that the law commands exactly v = 0 and
 /// the turn rate wanted (k1 from v = (k1/Δ)ẽx + h1 = 0 where ẽx ≠ 0, k2 from
 /// ω = (k2/Δ)ẽy·sgn d + h2/d). N passes through the disc |P − N| ≤ 1/ρ and
-/// out again inside the one arc [0, 1] (the next command would act at
-/// t = 1 = t_end): neither end is inside, and the first entry is found, to
-/// the closed form's time. Each case sits where a bound on |Ṗ − Ṅ| that
+/// out again inside the one arc [0, 1] (0.05 s in case 8; the next command
+/// would act at t_end): neither end is inside, and the first entry is found,
+/// to the closed form's time. Each case sits where a bound on |Ṗ − Ṅ| that
 /// misjudged one of its terms would rule the arc out:
 /// 1–4. a still P: the turn's |Ω||d| (2: half of it a disturbance's turn),
 ///    with slack under a factor of two only where d or ρ is large;
 /// 5. θ(0) = π/2 and P moving against N's initial velocity: Ṅ(0) with the
 ///    heading's normal flipped would match Ṗ;
-/// 6, 7. P moving with N's initial velocity, so |Ṗ − Ṅ| starts near 0 and
+/// 6–8. P moving with N's initial velocity, so |Ṗ − Ṅ| starts near 0 and
 ///    grows with N's centripetal acceleration dΩ² (a gap that closes as
-///    −0.1 + dΩ²t²/2).
+///    ẽx(0) + dΩ²t²/2); in 8 (d = 10 m, Ω = 10 rad/s, one 50-ms arc) dΩ²
+///    is five times |Ω|(|d| + |Ω|).
 #[test]
 fn a_first_entry_while_turning_in_place_is_found() {
     let width = 0.07;
@@ -296,7 +297,18 @@ fn a_first_entry_while_turning_in_place_is_found() {
             0.0,
             200.0,
         ),
+        (
+            0.0,
+            10.0,
+            (-0.3, -0.027),
+            v_ff(10.0, 10.0, -0.027),
+            10.0,
+            0.0,
+            200.0,
+        ),
     ] {
+        // The arc: the next command acts at `arc` = t_end.
+        let arc = if d == 10.0 { 0.05 } else { 1.0 };
         let heading = glam::DVec2::new(f64::cos(theta0), f64::sin(theta0));
         let normal = glam::DVec2::new(-heading.y, heading.x);
         let v = glam::DVec2::new(v.0, v.1);
@@ -324,9 +336,9 @@ fn a_first_entry_while_turning_in_place_is_found() {
             format!("reference.start=[{}, {}]", p0.x, p0.y),
             format!("reference.velocity=[{}, {}]", v.x, v.y),
             format!("disturbance.omega={drift}"),
-            "sample_period=1".into(),
+            format!("sample_period={arc}"),
             "delay=0".into(),
-            "t_end=1".into(),
+            format!("t_end={arc}"),
         ];
         let s = paper(&sets);
         let what = format!("{sets:?}");
@@ -336,12 +348,13 @@ fn a_first_entry_while_turning_in_place_is_found() {
             let n = glam::DVec2::new(angle.cos(), angle.sin()) * d;
             (p0 + v * t - n).length()
         };
-        assert!(dist(0.0) > r && dist(1.0) > r, "{what}: both ends outside");
+        assert!(dist(0.0) > r && dist(arc) > r, "{what}: both ends outside");
         let steps = 100_000;
         let first_in = (1..=steps)
-            .find(|&i| dist(i as f64 / steps as f64) <= 0.9 * r)
+            .map(|i| i as f64 * arc / steps as f64)
+            .find(|&t| dist(t) <= 0.9 * r)
             .unwrap_or_else(|| panic!("{what}: passes through"));
-        let want = bisect(|t| dist(t) <= r, 0.0, first_in as f64 / steps as f64);
+        let want = bisect(|t| dist(t) <= r, 0.0, first_in);
         let run = simulate(&s.problem, &s.options).unwrap();
         let u = run.samples[0].input;
         assert!(u.v.abs() < 1e-12, "{what}: {u:?}");
@@ -468,10 +481,11 @@ fn the_crossing_search_costs_few_evaluations() {
 /// never changes: ẽ(t) = 0.025·(cos Ωt, −sin Ωt) turns into the box
 /// ‖ẽ‖∞ ≤ 0.02 at cos Ωt = 0.8 and out again at sin Ωt = 0.8, both within
 /// the arc; only the frame's turn |Ω||ẽ| moves g. 2. A still robot on a
-/// still disc set whose M sways with the drift vy = sin(2π·10t) m/s: N
-/// rises to 2A = 2/(20π) m and back within the arc [0, 0.2] and dips into
-/// |P − N| ≤ 0.01 around P = (0.005, 0.025); |Ṗ − Ṅ| starts at 0 and grows
-/// at the drift's 2π·10 m/s².
+/// still disc set whose M sways with the drift vy = a·sin(2πft): N rises to
+/// 2a/(2πf) and back within the arc and dips into |P − N| ≤ 0.01 around P;
+/// |Ṗ − Ṅ| starts at 0 and grows at the drift's 2πf·a. At f = 50 Hz,
+/// a = 5 m/s, N passes P = (9.5 mm, 10 mm) in about a millisecond, inside
+/// the arc's first quarter.
 #[test]
 fn the_error_turning_or_swaying_into_the_set_is_found() {
     let omega = 1.2;
@@ -506,34 +520,43 @@ fn the_error_turning_or_swaying_into_the_set_is_found() {
     let got = run.metrics.first_entry.expect("enters");
     assert!((got - want).abs() < 1e-9, "turning: {got} vs {want}");
 
-    let (f, r) = (10.0, 0.01);
+    let r = 0.01;
     let tau = std::f64::consts::TAU;
-    let sway = [
-        "x0=-0.2",
-        "y0=0",
-        "theta0=0",
-        "d=0.2",
-        "set=disc",
-        "rho=100",
-        "reference=line",
-        "reference.start=[0.005, 0.025]",
-        "reference.velocity=[0, 0]",
-        "disturbance.vy_amp=1",
-        "disturbance.frequency=10",
-        "sample_period=0.2",
-        "delay=0.2",
-        "t_end=0.2",
-    ];
-    let s = paper(&sway.map(String::from));
-    let run = simulate(&s.problem, &s.options).unwrap();
-    let n_y = |t: f64| (1.0 - (tau * f * t).cos()) / (tau * f);
-    let dist = |t: f64| glam::DVec2::new(0.005, 0.025 - n_y(t)).length();
-    assert!(dist(0.0) > r && dist(0.2) > r);
-    let first_in = (1..=20_000)
-        .map(|i| i as f64 * 1e-5)
-        .find(|&t| dist(t) <= 0.9 * r)
-        .expect("dips in");
-    let want = bisect(|t| dist(t) <= r, 0.0, first_in);
-    let got = run.metrics.first_entry.expect("enters");
-    assert!((got - want).abs() < 1e-9, "swaying: {got} vs {want}");
+    // (f, amplitude, P, arc)
+    for (f, amp, p, arc) in [
+        (10.0, 1.0, (0.005, 0.025), 0.2),
+        (50.0, 5.0, (0.0095, 0.01), 0.02),
+    ] {
+        let sway: Vec<String> = vec![
+            "x0=-0.2".into(),
+            "y0=0".into(),
+            "theta0=0".into(),
+            "d=0.2".into(),
+            "set=disc".into(),
+            "rho=100".into(),
+            "reference=line".into(),
+            format!("reference.start=[{}, {}]", p.0, p.1),
+            "reference.velocity=[0, 0]".into(),
+            format!("disturbance.vy_amp={amp}"),
+            format!("disturbance.frequency={f}"),
+            format!("sample_period={arc}"),
+            format!("delay={arc}"),
+            format!("t_end={arc}"),
+        ];
+        let s = paper(&sway);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let n_y = |t: f64| amp * (1.0 - (tau * f * t).cos()) / (tau * f);
+        let dist = |t: f64| glam::DVec2::new(p.0, p.1 - n_y(t)).length();
+        assert!(dist(0.0) > r && dist(arc) > r, "{sway:?}");
+        let first_in = (1..=100_000)
+            .map(|i| i as f64 * arc * 1e-5)
+            .find(|&t| dist(t) <= 0.99 * r)
+            .expect("dips in");
+        let want = bisect(|t| dist(t) <= r, 0.0, first_in);
+        let got = run.metrics.first_entry.expect("enters");
+        assert!(
+            (got - want).abs() < 1e-9,
+            "swaying {sway:?}: {got} vs {want}"
+        );
+    }
 }
