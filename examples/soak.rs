@@ -7,7 +7,9 @@
 //! ```
 //!
 //! Values are drawn log-uniformly over wide ranges inside what validation
-//! accepts (gains 1e-3..1e3, |d| 1e-3..1e2, ρ 0.1..100, T 1e-3..10, …), so
+//! accepts (gains 1e-3..1e3, |d| 1e-3..1e2, ρ 0.1..100, T 1e-3..10, …, and
+//! in a third of the cases each: actuator limits, a disturbance, the
+//! digital loop with Ts 1e-3..1 s, a delay up to 3·Ts and noise), so
 //! some sets are refused by the limits (too stiff for the step budget) and
 //! some fail in the integrator; both are counted, and the slowest cases are
 //! listed with the `--set` arguments that reproduce them.
@@ -109,6 +111,45 @@ fn random_sets(rng: &mut Rng) -> Vec<String> {
             format!("reference.height={}", rng.log(1e-2, 10.0)),
             format!("reference.rate={}", rng.sign() * rng.log(1e-3, 10.0)),
         ]),
+    }
+    // The real-robot layer, each part in a third of the cases: actuator
+    // limits (either saturation rule, wheel limits, gains), a drift and a
+    // turn disturbance, and the digital loop (sample period, delay, noise).
+    if rng.pick(3) == 0 {
+        sets.extend([
+            format!("actuators.v_limit={}", rng.log(1e-2, 10.0)),
+            format!("actuators.omega_limit={}", rng.log(1e-2, 100.0)),
+            format!("actuators.saturation={}", ["clip", "scale"][rng.pick(2)]),
+            format!("actuators.v_gain={}", rng.range(0.5, 1.5)),
+            format!("actuators.omega_gain={}", rng.range(0.5, 1.5)),
+        ]);
+        if rng.pick(2) == 0 {
+            sets.extend([
+                format!("actuators.wheel_radius={}", rng.log(1e-2, 0.5)),
+                format!("actuators.track={}", rng.log(5e-2, 1.0)),
+                format!("actuators.wheel_limit={}", rng.log(1.0, 100.0)),
+            ]);
+        }
+    }
+    if rng.pick(3) == 0 {
+        sets.extend([
+            format!("disturbance.vx={}", rng.range(-0.5, 0.5)),
+            format!("disturbance.vy={}", rng.range(-0.5, 0.5)),
+            format!("disturbance.omega={}", rng.range(-1.0, 1.0)),
+            format!("disturbance.vx_amp={}", rng.range(0.0, 0.5)),
+            format!("disturbance.vy_amp={}", rng.range(0.0, 0.5)),
+            format!("disturbance.frequency={}", rng.log(1e-2, 10.0)),
+        ]);
+    }
+    if rng.pick(3) == 0 {
+        let ts = rng.log(1e-3, 1.0);
+        sets.extend([
+            format!("digital.sample_period={ts}"),
+            format!("digital.delay={}", ts * rng.range(0.0, 3.0)),
+            format!("digital.noise_position={}", rng.log(1e-5, 0.1)),
+            format!("digital.noise_heading={}", rng.log(1e-5, 0.3)),
+            format!("digital.seed={}", rng.pick(1000)),
+        ]);
     }
     sets
 }

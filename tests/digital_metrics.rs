@@ -560,3 +560,50 @@ fn the_error_turning_or_swaying_into_the_set_is_found() {
         );
     }
 }
+
+/// The slowest case of the soak (`examples/soak.rs -- 10000 1`): an unstable loop,
+/// k1 = 411 with Ts = 1.2 ms, d = 1.3 mm (so the heading spins), a big box
+/// (ρ = 0.83) it never enters. Where the frame turns that fast, the bound on
+/// g's rate alone rules nothing out, and the search took 176 million
+/// evaluations (3 144 a segment, 13 s in release); |ẽ| must still come
+/// within the box's outer radius √2/ρ, which no spin changes, and that rules
+/// the arcs out: ≈ 9 a segment.
+#[test]
+fn a_spinning_unstable_loop_is_scanned_cheaply() {
+    let sets = [
+        "k1=411.13617867796813",
+        "k2=24.706582290176456",
+        "rho=0.8343076076535627",
+        "d=0.0012553310975649877",
+        "x0=-9.323896234067998",
+        "y0=5.1755512863106095",
+        "theta0=-2.2207021894526253",
+        "t_end=33.726172839343704",
+        "sample_dt=0.006641969883562616",
+        "set=box",
+        "controller=intermittent",
+        "period=0.011577738955913087",
+        "schedule=list",
+        "schedule.widths=[0.009692530720341692,0.006348881855889856,0.010277937725166537,0.009393642685799173]",
+        "disturbance.vx=0.3837721526420814",
+        "disturbance.vy=-0.235652350064379",
+        "disturbance.omega=0.6788293198752247",
+        "disturbance.vx_amp=0.15790993232196182",
+        "disturbance.vy_amp=0.16426370392964273",
+        "disturbance.frequency=0.015822925059588436",
+        "digital.sample_period=0.001201831957201245",
+        "digital.delay=0.0019771754976255105",
+        "digital.noise_position=0.08695034142225981",
+        "digital.noise_heading=0.000016695939578608",
+        "digital.seed=876",
+    ];
+    let s = paper(&sets.map(String::from));
+    let run = simulate(&s.problem, &s.options).unwrap();
+    assert_eq!(run.metrics.first_entry, None);
+    assert!(run.stats.accepted > 50_000, "{:?}", run.stats);
+    assert!(
+        run.stats.evaluations <= 20 * run.stats.accepted,
+        "{:?}",
+        run.stats
+    );
+}

@@ -23,7 +23,7 @@ use super::hybrid::events::illinois;
 use super::hybrid::{
     Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
 };
-use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem};
+use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem, SwitchingSet};
 use super::robot::{Digital, Disturbance};
 use super::theorem::TheoremCheck;
 
@@ -268,12 +268,16 @@ impl Loop<'_> {
     /// the last downward crossing of settle_tol, and feeds the settling
     /// tracker every point it looks at, in time order.
     ///
-    /// Along a held arc |d|ẽ|/dt| = |Ṗ − Ṅ| ≤ a = |v| + |Ω||d| + max|Ṗ| +
-    /// max|drift|, and the body-frame error turns as well: |ė| ≤ a + |Ω||ẽ|
+    /// Along a held arc |d|ẽ|/dt| ≤ |Ṗ − Ṅ| ≤ a, the smaller of |v| + |Ω||d| +
+    /// max|Ṗ| + max|drift| and |Ṗ − Ṅ|(t0) + (sup|P̈| + sup|N̈|)·(t − t0), and
+    /// the body-frame error turns as well: |ė| ≤ a + |Ω||ẽ|
     /// with |ẽ| ≤ |ẽ(t0)| + a·h, so g = ρ‖ẽ‖ − 1 changes at most at
     /// ρ(a + |Ω|(|ẽ(t0)| + a·h)) (both with 1 % on top for rounding). Between
     /// two points outside the set where g(ta) + g(tb) exceeds that rate times
-    /// tb − ta, g cannot reach 0; between two points below settle_tol where
+    /// tb − ta, g cannot reach 0, nor can |ẽ| come within the radius R of the
+    /// set's outer disc (1/ρ for the disc, √2/ρ for the box) where
+    /// (|ẽ(ta)| − R) + (|ẽ(tb)| − R) exceeds a·(tb − ta), however fast the
+    /// frame turns; between two points below settle_tol where
     /// (tol − |ẽ(ta)|) + (tol − |ẽ(tb)|) exceeds a·(tb − ta), |ẽ| cannot reach
     /// tol. A segment where neither rule settles it is cut into quarters, and
     /// any sub-interval where a rule does not settle it is halved, left first,
@@ -303,6 +307,11 @@ impl Loop<'_> {
         let n_dot = self.heading * u.v + heading_perp * (d * turn) + drift0;
         let r0 = (self.problem.reference.velocity(a.0) - n_dot).length();
         let rho = self.problem.controller.rho;
+        // The radius of the smallest disc about 0 holding the set.
+        let outer = match self.problem.controller.set {
+            SwitchingSet::Box => std::f64::consts::SQRT_2 / rho,
+            SwitchingSet::Disc => 1.0 / rho,
+        };
         let e0 = a.1.length();
         // The rates of |ẽ| and of g on [t0, tb] (1 % on top for rounding).
         let lips = move |tb: f64| {
@@ -317,9 +326,14 @@ impl Loop<'_> {
             let w = b.0 - a.0;
             let (lip_e, lip_g) = lips(b.0);
             let (ga, gb) = (lp.g(a.1), lp.g(b.1));
-            let enter =
-                lp.metrics.first_entry.is_none() && ga > 0.0 && gb > 0.0 && ga + gb <= lip_g * w;
             let (ea, eb) = (a.1.length(), b.1.length());
+            // |ẽ| must come within the set's outer radius, whatever the
+            // frame does; g must reach 0.
+            let enter = lp.metrics.first_entry.is_none()
+                && ga > 0.0
+                && gb > 0.0
+                && (ea - outer) + (eb - outer) <= lip_e * w
+                && ga + gb <= lip_g * w;
             let rise =
                 settle_matters && ea < tol && eb < tol && (tol - ea) + (tol - eb) <= lip_e * w;
             enter || rise
