@@ -155,3 +155,51 @@ fn the_sliding_time_is_the_time_in_the_sliding_mode() {
         m.sliding_time()
     );
 }
+
+/// A run of the soak (`examples/soak.rs -- 10000 1`, case 1412: d = 40 m, a
+/// random schedule, a drift and a turn disturbance) whose steps at
+/// t ≈ 10.262 s stop advancing time: 8 million of them took it 8e-8 s
+/// further, and it ground on for 20 s until the 10⁷-step budget ran out.
+/// The stall guard stops it within 10 000 steps of the stall, naming the
+/// instant. (Its cause is not known yet.)
+#[test]
+fn a_stalled_run_stops_at_once() {
+    let sets = [
+        "k1=2.3099759408500216",
+        "k2=8.756691113731305",
+        "rho=19.141058071605855",
+        "d=39.60988594959879",
+        "x0=-8.219955857539691",
+        "y0=5.424168983050965",
+        "theta0=7.6659290991955515",
+        "t_end=10.3",
+        "sample_dt=0.0274764468438359",
+        "set=disc",
+        "controller=intermittent",
+        "period=0.7720461098557666",
+        "schedule=random",
+        "schedule.width_min=0.09934880015514466",
+        "schedule.width_max=0.35228436186059475",
+        "seed=789",
+        "disturbance.vx=-0.19922320757452172",
+        "disturbance.vy=0.3074282914304154",
+        "disturbance.omega=-0.5917103196184887",
+        "disturbance.vx_amp=0.1326887495032999",
+        "disturbance.vy_amp=0.16700601766736012",
+        "disturbance.frequency=0.21340468714679112",
+    ];
+    let s = paper(&sets);
+    match simulate(&s.problem, &s.options) {
+        Err(SimError::Stalled {
+            t,
+            steps,
+            span,
+            window,
+        }) => {
+            assert!((t - 10.262136).abs() < 1e-5, "{t}");
+            assert_eq!((steps, window), (10_000, 1e-9));
+            assert!(span < window);
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -116,12 +116,14 @@ impl<'a> Integration<'a> {
     pub(super) fn integrate_piece(&mut self, piece_end: f64) -> Result<bool, SimError> {
         let opts = self.opts;
         while self.t < piece_end {
-            if self.stats.accepted + self.stats.rejected >= opts.max_steps {
+            let used = self.stats.accepted + self.stats.rejected;
+            if used >= opts.max_steps {
                 return Err(SimError::TooManySteps {
                     max: opts.max_steps,
                     t: self.t,
                 });
             }
+            self.zeno.observe_steps(used, self.t)?;
             let (t, regime) = (self.t, self.regime);
             let remaining = piece_end - t;
             let mut h_try = self.h.min(opts.h_max);
@@ -439,8 +441,13 @@ pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sampl
 /// More mode changes than this within the guard's window are Zeno behaviour.
 const ZENO_BURST: usize = 64;
 
+/// Steps that must advance time by at least the guard's window.
+const STALL_STEPS: u64 = 10_000;
+
 /// The Zeno guard: more than [`ZENO_BURST`] mode changes within `window`
-/// seconds of the first of them end the run with [`SimError::Zeno`]. The
+/// seconds of the first of them end the run with [`SimError::Zeno`], and
+/// [`STALL_STEPS`] steps that advance time by less than `window` end it with
+/// [`SimError::Stalled`]. The
 /// window is 1e-9 s, or a thousandth of the schedule's shortest on or off
 /// interval where that is shorter: a schedule with a 1e-11 s period switches
 /// 200 times in 1e-9 s by itself, and that is no Zeno behaviour.
@@ -450,6 +457,8 @@ pub(super) struct ZenoGuard {
     /// Time of the burst's first change, and the changes in it so far.
     start: f64,
     count: usize,
+    /// Time at the last stall check.
+    last_check: f64,
 }
 
 impl ZenoGuard {
@@ -460,7 +469,29 @@ impl ZenoGuard {
             window: 1e-9f64.min(1e-3 * shortest),
             start: f64::NEG_INFINITY,
             count: 0,
+            last_check: f64::NEG_INFINITY,
         }
+    }
+
+    /// Every [`STALL_STEPS`] steps (accepted and rejected, `steps` in all so
+    /// far): time must have advanced by at least the window since the last
+    /// check, or the run has stalled (tiny steps at one instant that are not
+    /// mode changes, so the burst count does not see them).
+    pub(super) fn observe_steps(&mut self, steps: u64, t: f64) -> Result<(), SimError> {
+        if steps % STALL_STEPS != 0 {
+            return Ok(());
+        }
+        let span = t - self.last_check;
+        self.last_check = t;
+        if steps > 0 && span < self.window {
+            return Err(SimError::Stalled {
+                t,
+                steps: STALL_STEPS,
+                span,
+                window: self.window,
+            });
+        }
+        Ok(())
     }
 
     /// Counts a mode change at `t` (non-decreasing from call to call).
@@ -487,6 +518,31 @@ mod tests {
 
     fn periodic(period: f64, width: f64) -> Schedule {
         Schedule::Periodic { period, width }
+    }
+
+    /// Every 10 000th step must have advanced time by the window (1e-9 s)
+    /// since the last check; the steps between checks are not looked at.
+    #[test]
+    fn the_stall_guard_needs_time_to_advance_every_10000_steps() {
+        let mut guard = ZenoGuard::new(&periodic(0.1, 0.07));
+        guard.observe_steps(0, 0.0).unwrap();
+        guard.observe_steps(9_999, 0.0).unwrap();
+        guard.observe_steps(10_000, 2e-9).unwrap();
+        guard.observe_steps(10_001, 2e-9).unwrap();
+        match guard.observe_steps(20_000, 2.5e-9) {
+            Err(SimError::Stalled {
+                t,
+                steps,
+                span,
+                window,
+            }) => {
+                assert_eq!((t, steps, window), (2.5e-9, 10_000, 1e-9));
+                assert!((span - 5e-10).abs() < 1e-24, "{span}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Just over the window is enough.
+        guard.observe_steps(30_000, 3.6e-9).unwrap();
     }
 
     /// The 65th change within the window is refused, with the count and the

@@ -231,6 +231,18 @@ pub enum SimError {
         /// The span they came in (1e-9 s, or less for a fast schedule).
         window: f64,
     },
+    /// Steps kept being taken, but time stopped advancing.
+    #[error("the integrator stalled at t = {t} s: {steps} steps advanced time by only {span:e} s (less than {window:e} s), so its event logic is stuck at this instant; change the settings to get past it (and please report the scenario)")]
+    Stalled {
+        /// Where.
+        t: f64,
+        /// The steps counted.
+        steps: u64,
+        /// How far they advanced time.
+        span: f64,
+        /// The least advance expected of them (the Zeno guard's window).
+        window: f64,
+    },
     /// The state stopped being finite.
     #[error("the state became non-finite at t = {t} s")]
     NonFinite {
