@@ -160,8 +160,9 @@ fn the_sliding_time_is_the_time_in_the_sliding_mode() {
 /// random schedule, a drift and a turn disturbance) whose steps at
 /// t ≈ 10.262 s stop advancing time: 8 million of them took it 8e-8 s
 /// further, and it ground on for 20 s until the 10⁷-step budget ran out.
-/// The stall guard stops it within 10 000 steps of the stall, naming the
-/// instant. (Its cause is not known yet.)
+/// The stall guard checks every tenth of the budget (here set to 100 000, so
+/// every 10 000 steps) that time advanced by 1e-13 s a step on average, and
+/// stops it there, naming the instant. (Its cause is not known yet.)
 #[test]
 fn a_stalled_run_stops_at_once() {
     let sets = [
@@ -188,7 +189,8 @@ fn a_stalled_run_stops_at_once() {
         "disturbance.vy_amp=0.16700601766736012",
         "disturbance.frequency=0.21340468714679112",
     ];
-    let s = paper(&sets);
+    let mut s = paper(&sets);
+    s.options.max_steps = 100_000;
     match simulate(&s.problem, &s.options) {
         Err(SimError::Stalled {
             t,
@@ -197,7 +199,8 @@ fn a_stalled_run_stops_at_once() {
             window,
         }) => {
             assert!((t - 10.262136).abs() < 1e-5, "{t}");
-            assert_eq!((steps, window), (10_000, 1e-9));
+            assert_eq!(steps, 10_000);
+            assert!((window - 1e-9).abs() < 1e-24, "{window}");
             assert!(span < window);
         }
         other => panic!("{other:?}"),

@@ -123,7 +123,8 @@ impl<'a> Integration<'a> {
                     t: self.t,
                 });
             }
-            self.zeno.observe_steps(used, self.t)?;
+            self.zeno
+                .observe_steps(used, self.t, (opts.max_steps / 10).max(10_000))?;
             let (t, regime) = (self.t, self.regime);
             let remaining = piece_end - t;
             let mut h_try = self.h.min(opts.h_max);
@@ -441,13 +442,15 @@ pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sampl
 /// More mode changes than this within the guard's window are Zeno behaviour.
 const ZENO_BURST: usize = 64;
 
-/// Steps that must advance time by at least the guard's window.
-const STALL_STEPS: u64 = 10_000;
+/// The least average step (s) over a stall check's steps, for the usual
+/// 1e-9-s window (scaled with it).
+const STALL_STEP: f64 = 1e-13;
 
 /// The Zeno guard: more than [`ZENO_BURST`] mode changes within `window`
-/// seconds of the first of them end the run with [`SimError::Zeno`], and
-/// [`STALL_STEPS`] steps that advance time by less than `window` end it with
-/// [`SimError::Stalled`]. The
+/// seconds of the first of them end the run with [`SimError::Zeno`], and a
+/// tenth of the step budget (at least 10 000 steps) that advances time by
+/// less than 1e-13 s a step on average ends it with [`SimError::Stalled`].
+/// The
 /// window is 1e-9 s, or a thousandth of the schedule's shortest on or off
 /// interval where that is shorter: a schedule with a 1e-11 s period switches
 /// 200 times in 1e-9 s by itself, and that is no Zeno behaviour.
@@ -473,22 +476,25 @@ impl ZenoGuard {
         }
     }
 
-    /// Every [`STALL_STEPS`] steps (accepted and rejected, `steps` in all so
-    /// far): time must have advanced by at least the window since the last
-    /// check, or the run has stalled (tiny steps at one instant that are not
-    /// mode changes, so the burst count does not see them).
-    pub(super) fn observe_steps(&mut self, steps: u64, t: f64) -> Result<(), SimError> {
-        if steps % STALL_STEPS != 0 {
+    /// Every `every` steps (accepted and rejected, `steps` in all so far):
+    /// time must have advanced since the last check by at least
+    /// `every`·[`STALL_STEP`]·(window / 1e-9 s), an average step of 1e-13 s
+    /// for the usual window, or the run has stalled (tiny steps at one
+    /// instant that are not mode changes, so the burst count does not see
+    /// them).
+    pub(super) fn observe_steps(&mut self, steps: u64, t: f64, every: u64) -> Result<(), SimError> {
+        if steps % every != 0 {
             return Ok(());
         }
         let span = t - self.last_check;
         self.last_check = t;
-        if steps > 0 && span < self.window {
+        let least = every as f64 * STALL_STEP * (self.window / 1e-9);
+        if steps > 0 && span < least {
             return Err(SimError::Stalled {
                 t,
-                steps: STALL_STEPS,
+                steps: every,
                 span,
-                window: self.window,
+                window: least,
             });
         }
         Ok(())
@@ -520,29 +526,34 @@ mod tests {
         Schedule::Periodic { period, width }
     }
 
-    /// Every 10 000th step must have advanced time by the window (1e-9 s)
-    /// since the last check; the steps between checks are not looked at.
+    /// Every `every` steps must have advanced time by 1e-13 s a step on
+    /// average since the last check; the steps between checks are not looked
+    /// at.
     #[test]
-    fn the_stall_guard_needs_time_to_advance_every_10000_steps() {
+    fn the_stall_guard_needs_time_to_advance_between_checks() {
         let mut guard = ZenoGuard::new(&periodic(0.1, 0.07));
-        guard.observe_steps(0, 0.0).unwrap();
-        guard.observe_steps(9_999, 0.0).unwrap();
-        guard.observe_steps(10_000, 2e-9).unwrap();
-        guard.observe_steps(10_001, 2e-9).unwrap();
-        match guard.observe_steps(20_000, 2.5e-9) {
+        let every = 10_000;
+        guard.observe_steps(0, 0.0, every).unwrap();
+        guard.observe_steps(9_999, 0.0, every).unwrap();
+        guard.observe_steps(10_000, 2e-9, every).unwrap();
+        guard.observe_steps(10_001, 2e-9, every).unwrap();
+        match guard.observe_steps(20_000, 2.5e-9, every) {
             Err(SimError::Stalled {
                 t,
                 steps,
                 span,
                 window,
             }) => {
-                assert_eq!((t, steps, window), (2.5e-9, 10_000, 1e-9));
+                assert_eq!((t, steps), (2.5e-9, 10_000));
+                assert!((window - 1e-9).abs() < 1e-24, "{window}");
                 assert!((span - 5e-10).abs() < 1e-24, "{span}");
             }
             other => panic!("{other:?}"),
         }
-        // Just over the window is enough.
-        guard.observe_steps(30_000, 3.6e-9).unwrap();
+        // Just over 1e-13 s a step is enough; a longer check needs more.
+        guard.observe_steps(30_000, 3.6e-9, every).unwrap();
+        guard.observe_steps(1_000_000, 1.1e-7, 1_000_000).unwrap();
+        assert!(guard.observe_steps(2_000_000, 1.5e-7, 1_000_000).is_err());
     }
 
     /// The 65th change within the window is refused, with the count and the

@@ -232,7 +232,7 @@ pub enum SimError {
         window: f64,
     },
     /// Steps kept being taken, but time stopped advancing.
-    #[error("the integrator stalled at t = {t} s: {steps} steps advanced time by only {span:e} s (less than {window:e} s), so its event logic is stuck at this instant; change the settings to get past it (and please report the scenario)")]
+    #[error("the integrator stalled at t = {t} s: {steps} steps advanced time by only {span:.3e} s (less than {window:.3e} s), so its event logic is stuck at this instant; change the settings to get past it (and please report the scenario)")]
     Stalled {
         /// Where.
         t: f64,
@@ -240,7 +240,8 @@ pub enum SimError {
         steps: u64,
         /// How far they advanced time.
         span: f64,
-        /// The least advance expected of them (the Zeno guard's window).
+        /// The least advance expected of them (1e-13 s a step, scaled with
+        /// the Zeno guard's window).
         window: f64,
     },
     /// The state stopped being finite.
