@@ -554,6 +554,12 @@ mod tests {
         guard.observe_steps(30_000, 3.6e-9, every).unwrap();
         guard.observe_steps(1_000_000, 1.1e-7, 1_000_000).unwrap();
         assert!(guard.observe_steps(2_000_000, 1.5e-7, 1_000_000).is_err());
+        // A 1e-11 s schedule scales it with its window, 1e-3 · 3e-12 s: its
+        // own steps of 1e-18 s on average are progress.
+        let mut fast = ZenoGuard::new(&periodic(1e-11, 7e-12));
+        fast.observe_steps(10_000, 1e-12, every).unwrap();
+        fast.observe_steps(20_000, 1e-12 + 1e-14, every).unwrap();
+        assert!(fast.observe_steps(30_000, 1e-12 + 1.1e-14, every).is_err());
     }
 
     /// The 65th change within the window is refused, with the count and the
