@@ -310,7 +310,7 @@ fn a_first_entry_while_turning_in_place_is_found() {
         // The arc: the next command acts at `arc` = t_end.
         let arc = if d == 10.0 { 0.05 } else { 1.0 };
         let heading = glam::DVec2::new(f64::cos(theta0), f64::sin(theta0));
-        let normal = glam::DVec2::new(-heading.y, heading.x);
+        let normal = heading.perp();
         let v = glam::DVec2::new(v.0, v.1);
         let e0 = glam::DVec2::new(e0.0, e0.1);
         let h = glam::DVec2::new(v.dot(heading), v.dot(normal));

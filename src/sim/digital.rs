@@ -303,7 +303,7 @@ impl Loop<'_> {
         let drift0 = self
             .disturbance
             .map_or(Vec2::ZERO, |w| w.drift_in_world(a.0));
-        let heading_perp = Vec2::new(-self.heading.y, self.heading.x);
+        let heading_perp = self.heading.perp();
         let n_dot = self.heading * u.v + heading_perp * (d * turn) + drift0;
         let r0 = (self.problem.reference.velocity(a.0) - n_dot).length();
         let rho = self.problem.controller.rho;

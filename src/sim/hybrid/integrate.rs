@@ -450,10 +450,9 @@ const STALL_STEP: f64 = 1e-13;
 /// seconds of the first of them end the run with [`SimError::Zeno`], and a
 /// tenth of the step budget (at least 10 000 steps) that advances time by
 /// less than 1e-13 s a step on average ends it with [`SimError::Stalled`].
-/// The
-/// window is 1e-9 s, or a thousandth of the schedule's shortest on or off
-/// interval where that is shorter: a schedule with a 1e-11 s period switches
-/// 200 times in 1e-9 s by itself, and that is no Zeno behaviour.
+/// The window is 1e-9 s, or a thousandth of the schedule's shortest on or
+/// off interval where that is shorter: a schedule with a 1e-11 s period
+/// switches 200 times in 1e-9 s by itself, and that is no Zeno behaviour.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct ZenoGuard {
     window: f64,
