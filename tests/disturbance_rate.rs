@@ -7,6 +7,11 @@
 //! component, and its tangential component agrees with central differences
 //! of the sampled error. Every sample's input is its mode's law (for
 //! sliding, a point between the two laws), and no mode lasts zero time.
+//!
+//! The disc too: without a disturbance (3.1) keeps it invariant, but a drift
+//! or a turn can push the error out through the circle while (3.2) pushes it
+//! back, and then the error slides on the circle (the same checks, with the
+//! circle's normal ẽ/|ẽ|, and both laws' rates by hand across it).
 
 use intertrack::scenario::Scenario;
 use intertrack::sim::{simulate, Mode, Run};
@@ -22,13 +27,13 @@ const WIDTH: f64 = 0.07;
 /// (vx, vy, omega, vx_amp, vy_amp, frequency)
 type Drift = [f64; 6];
 
-fn sliding_with(drift: Drift) -> Run {
+fn sliding_with(drift: Drift, set: &str) -> Run {
     let keys = ["vx", "vy", "omega", "vx_amp", "vy_amp", "frequency"];
     let sets: Vec<String> = keys
         .iter()
         .zip(drift)
         .map(|(k, v)| format!("disturbance.{k}={v}"))
-        .chain(["t_end=6".to_string(), "sample_dt=0.001".to_string()])
+        .chain(["t_end=6", "sample_dt=0.001", set].map(String::from))
         .collect();
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
@@ -96,26 +101,35 @@ fn off_the_law(s: &intertrack::sim::Sample) -> f64 {
     (s.input.v - v).abs().max((s.input.omega - w).abs())
 }
 
-/// How far the executed (v, ω) lies from the segment between the inside law
-/// (3.1) and the outside law of the phase at t: gains k/Δ on [kT, kT + Δ),
-/// no input on [kT + Δ, (k+1)T) (0 where t is within 1e-9 s of a switch).
-fn off_the_blend(t: f64, theta: f64, e: [f64; 2], v: f64, w: f64) -> f64 {
+/// The inside law (3.1) and the outside law of the phase at t (gains k/Δ on
+/// [kT, kT + Δ), no input on [kT + Δ, (k+1)T)), as (v, ω) each; None where t
+/// is within 1e-9 s of a switch.
+fn laws_at(t: f64, theta: f64, e: [f64; 2]) -> Option<((f64, f64), (f64, f64))> {
     let phase = t - (t / PERIOD).floor() * PERIOD;
     if [0.0, WIDTH, PERIOD]
         .iter()
         .any(|&s| (phase - s).abs() < 1e-9)
     {
-        return 0.0;
+        return None;
     }
     let (pdx, pdy) = (0.1 * t.sin(), 0.1 * t.cos());
     let (sn, cs) = theta.sin_cos();
     let (h1, h2) = (cs * pdx + sn * pdy, -sn * pdx + cs * pdy);
     let law = |a: f64, b: f64| (a * e[0] + h1, b * e[1] + h2 / D);
-    let u_in = law(K1, K2);
     let u_out = if phase < WIDTH {
         law(K1 / WIDTH, K2 / WIDTH)
     } else {
         (0.0, 0.0)
+    };
+    Some((law(K1, K2), u_out))
+}
+
+/// How far the executed (v, ω) lies from the segment between the inside law
+/// (3.1) and the outside law of the phase at t (0 where t is within 1e-9 s
+/// of a switch).
+fn off_the_blend(t: f64, theta: f64, e: [f64; 2], v: f64, w: f64) -> f64 {
+    let Some((u_in, u_out)) = laws_at(t, theta, e) else {
+        return 0.0;
     };
     // α from v, then ω must follow (the two laws differ in v here).
     let alpha = (v - u_in.0) / (u_out.0 - u_in.0);
@@ -137,19 +151,8 @@ fn near_a_switching_instant(t: f64) -> bool {
 /// mode's law (for sliding, the segment of the two laws' inputs), and how
 /// many samples slid on an x-face and a y-face.
 fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
-    let run = sliding_with(drift);
-    // No mode is visited for zero time: at a switching instant met while
-    // sliding, a face that stays attractive keeps the state sliding.
-    for w in run.transitions.windows(2) {
-        assert!(
-            w[1].t - w[0].t > 1e-9,
-            "drift {drift:?}: {:?} → {:?} → {:?} at t = {}",
-            w[0].from,
-            w[0].to,
-            w[1].to,
-            w[0].t
-        );
-    }
+    let run = sliding_with(drift, "set=box");
+    no_mode_lasts_zero_time(&run, drift);
     let samples = &run.samples;
     let (mut normal, mut tangential, mut blend, mut law, mut count) =
         (0.0f64, 0.0f64, 0.0f64, 0.0f64, [0; 2]);
@@ -191,6 +194,21 @@ fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
     (normal, tangential, blend.max(law), count)
 }
 
+/// No mode is visited for zero time: at a switching instant met while
+/// sliding, a face that stays attractive keeps the state sliding.
+fn no_mode_lasts_zero_time(run: &Run, drift: Drift) {
+    for w in run.transitions.windows(2) {
+        assert!(
+            w[1].t - w[0].t > 1e-9,
+            "drift {drift:?}: {:?} → {:?} → {:?} at t = {}",
+            w[0].from,
+            w[0].to,
+            w[1].to,
+            w[0].t
+        );
+    }
+}
+
 fn assert_slides_with_the_rotated_drift(drift: Drift) {
     let (normal, tangential, blend, count) = check(drift);
     eprintln!("drift {drift:?}: {count:?} sliding samples (x-, y-face), |normal rate| ≤ {normal:.2e}, |tangential − FD| ≤ {tangential:.2e}, input off its law ≤ {blend:.2e}");
@@ -222,4 +240,94 @@ fn sliding_under_a_constant_drift_stays_on_the_face_with_the_rotated_drift() {
 #[test]
 fn sliding_under_a_sinusoidal_drift_stays_on_the_face_with_the_rotated_drift() {
     assert_slides_with_the_rotated_drift([0.0, 0.0, 0.0, -0.03, 0.015, 0.1]);
+}
+
+/// ẽ·ė/|ẽ|: the rate along the circle's outward normal.
+fn radial(e: [f64; 2], rate: [f64; 2]) -> f64 {
+    (e[0] * rate[0] + e[1] * rate[1]) / e[0].hypot(e[1])
+}
+
+/// On the disc: every sliding sample lies on the circle ρ|ẽ| = 1, its input
+/// on the segment between the two laws, its error rate (by hand) tangent to
+/// the circle and equal to central differences of the sampled error; there
+/// (3.1) points out of the disc and (3.2) into it, by hand (Filippov's
+/// condition). Returns the number of sliding samples.
+fn assert_slides_on_the_circle(drift: Drift) -> usize {
+    let run = sliding_with(drift, "set=disc");
+    no_mode_lasts_zero_time(&run, drift);
+    assert!(
+        run.metrics.first_entry.is_some(),
+        "drift {drift:?}: never in the disc"
+    );
+    let samples = &run.samples;
+    let (mut on_circle, mut normal, mut tangential, mut blend, mut law) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    let (mut push_in, mut push_out) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut count = 0;
+    for i in 1..samples.len() - 1 {
+        let s = &samples[i];
+        if s.mode != Mode::Sliding {
+            law = law.max(off_the_law(s));
+            continue;
+        }
+        count += 1;
+        let e = error_of(s);
+        on_circle = on_circle.max((RHO * e[0].hypot(e[1]) - 1.0).abs());
+        blend = blend.max(off_the_blend(s.t, s.theta, e, s.input.v, s.input.omega));
+        let rate = error_rate_by_hand(s.t, s.theta, e, s.input.v, s.input.omega, drift);
+        normal = normal.max(radial(e, rate).abs());
+        if let Some((u_in, u_out)) = laws_at(s.t, s.theta, e) {
+            let rate_in = error_rate_by_hand(s.t, s.theta, e, u_in.0, u_in.1, drift);
+            let rate_out = error_rate_by_hand(s.t, s.theta, e, u_out.0, u_out.1, drift);
+            push_in = push_in.min(radial(e, rate_in));
+            push_out = push_out.max(radial(e, rate_out));
+        }
+        if samples[i - 1].mode == Mode::Sliding
+            && samples[i + 1].mode == Mode::Sliding
+            && !near_a_switching_instant(s.t)
+        {
+            let (a, b) = (error_of(&samples[i - 1]), error_of(&samples[i + 1]));
+            for c in 0..2 {
+                let fd = (b[c] - a[c]) / (2.0 * DT);
+                tangential = tangential.max((fd - rate[c]).abs());
+            }
+        }
+    }
+    eprintln!("drift {drift:?} on the disc: {count} sliding samples, |ρ|ẽ| − 1| ≤ {on_circle:.2e}, |normal rate| ≤ {normal:.2e}, |rate − FD| ≤ {tangential:.2e}, input off its law ≤ {:.2e}, (3.1) outwards ≥ {push_in:.2e}, (3.2) inwards ≤ {push_out:.2e}", blend.max(law));
+    assert!(
+        count >= 100,
+        "drift {drift:?}: only {count} sliding samples on the circle"
+    );
+    assert!(
+        on_circle < 1e-9,
+        "drift {drift:?}: {on_circle:e} off the circle"
+    );
+    assert!(
+        blend.max(law) < 1e-9,
+        "drift {drift:?}: input {:e} off its mode's law",
+        blend.max(law)
+    );
+    assert!(
+        normal < 1e-9,
+        "drift {drift:?}: normal rate {normal:e} on the circle"
+    );
+    assert!(
+        tangential < 1e-5,
+        "drift {drift:?}: rate off by {tangential:e}"
+    );
+    assert!(
+        push_in > -1e-9 && push_out < 1e-9,
+        "drift {drift:?}: not a sliding point: (3.1) {push_in:e}, (3.2) {push_out:e}"
+    );
+    count
+}
+
+#[test]
+fn a_drift_past_the_disc_slides_on_its_circle() {
+    assert_slides_on_the_circle([0.05, 0.0, 0.0, 0.0, 0.0, 0.0]);
+}
+
+#[test]
+fn a_turn_disturbance_slides_on_the_circle_of_the_disc() {
+    assert_slides_on_the_circle([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]);
 }

@@ -157,14 +157,16 @@ fn the_sliding_time_is_the_time_in_the_sliding_mode() {
 }
 
 /// A run of the soak (`examples/soak.rs -- 10000 1`, case 1412: d = 40 m, a
-/// random schedule, a drift and a turn disturbance) whose steps at
-/// t ≈ 10.262 s stop advancing time: 8 million of them took it 8e-8 s
-/// further, and it ground on for 20 s until the 10⁷-step budget ran out.
-/// The stall guard checks every tenth of the budget (here set to 100 000, so
-/// every 10 000 steps) that time advanced by 1e-13 s a step on average, and
-/// stops it there, naming the instant. (Its cause is not known yet.)
+/// random schedule, a drift and a turn disturbance) used to stall at
+/// t ≈ 10.262 s: 8 million steps took it 8e-8 s further, until the stall
+/// guard (or the 10⁷-step budget) stopped it. The cause: the error reached
+/// the disc's circle where the turn disturbance (d·ω_w ≈ 23 m/s at N) made
+/// (3.1) point out and (3.2) pointed in, a Filippov sliding point that the
+/// integrator then took for "stay outside", only to re-enter 1e-14 s later,
+/// step after step. It now slides on the circle there, and its first time
+/// in the set is 1.555 s, the first such arrival (it was read as never).
 #[test]
-fn a_stalled_run_stops_at_once() {
+fn the_former_stall_slides_on_the_circle() {
     let sets = [
         "k1=2.3099759408500216",
         "k2=8.756691113731305",
@@ -191,18 +193,22 @@ fn a_stalled_run_stops_at_once() {
     ];
     let mut s = paper(&sets);
     s.options.max_steps = 100_000;
-    match simulate(&s.problem, &s.options) {
-        Err(SimError::Stalled {
-            t,
-            steps,
-            span,
-            window,
-        }) => {
-            assert!((t - 10.262136).abs() < 1e-5, "{t}");
-            assert_eq!(steps, 10_000);
-            assert!((window - 1e-9).abs() < 1e-24, "{window}");
-            assert!(span < window);
-        }
-        other => panic!("{other:?}"),
+    let run = simulate(&s.problem, &s.options).expect("slides past the former stall");
+    let rho = s.problem.controller.rho;
+    let slides: Vec<_> = run
+        .transitions
+        .iter()
+        .filter(|tr| tr.to == Mode::Sliding)
+        .collect();
+    assert!(
+        slides.iter().any(|tr| (tr.t - 10.262141).abs() < 1e-5),
+        "{slides:?}"
+    );
+    for tr in &slides {
+        assert!((rho * tr.e.length() - 1.0).abs() < 1e-9, "{tr:?}");
     }
+    let first = run.metrics.first_entry.expect("reaches the disc");
+    assert!((first - 1.555019).abs() < 1e-5, "{first}");
+    assert_eq!(first, slides[0].t);
+    assert!(run.stats.accepted + run.stats.rejected < 10_000);
 }

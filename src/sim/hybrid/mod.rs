@@ -6,10 +6,12 @@
 //!   schedule matters (outside the set, or sliding on its boundary);
 //! - crossings of the switching set's boundary are found by root-finding on
 //!   the dense output and the step is recomputed to end exactly there;
-//! - on a face of the box where the inside law points out and the outside law
-//!   points in, the state slides: the input is the convex combination
-//!   α u_in + (1 − α) u_out that keeps the face coordinate constant (Filippov),
-//!   and the state is projected back onto the face after every step.
+//! - on a face of the box, or on the disc's circle, where the inside law
+//!   points out and the outside law points in, the state slides: the input is
+//!   the convex combination α u_in + (1 − α) u_out whose error rate has no
+//!   normal component (Filippov), and the state is projected back onto the
+//!   face after every step. On the circle this needs a disturbance or a
+//!   limit: the ideal robot's (3.1) keeps the disc invariant.
 //! - with actuator limits, the instants where a limit starts or stops biting
 //!   (between them a fixed saturation pattern gives a smooth field) are
 //!   located like the boundary crossings.

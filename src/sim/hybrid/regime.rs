@@ -1,5 +1,6 @@
-//! Regimes (which smooth vector field is active), the faces of the box, and
-//! the [`Simulator`] that evaluates laws, fields and event functions.
+//! Regimes (which smooth vector field is active), the faces of ∂Ωρ that the
+//! error can slide on, and the [`Simulator`] that evaluates laws, fields and
+//! event functions.
 
 use glam::DVec2 as Vec2;
 
@@ -9,24 +10,33 @@ use crate::sim::model::{
 use crate::sim::robot::{Actuators, Disturbance, SatPattern, SAT_EVENT_FNS};
 use crate::sim::solver::State;
 
-/// A face of the box: ẽx = ±1/ρ or ẽy = ±1/ρ.
+/// A smooth piece of ∂Ωρ that the error can slide on.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Face {
-    /// The face is ẽy = sign/ρ (else ẽx = sign/ρ).
-    pub(super) y_axis: bool,
-    /// ±1.
-    pub(super) sign: f64,
+pub(super) enum Face {
+    /// A face of the box: ẽy = sign/ρ (`y_axis`) or ẽx = sign/ρ; `sign` ±1.
+    Side { y_axis: bool, sign: f64 },
+    /// The disc's circle |ẽ| = 1/ρ. With the ideal robot (3.1) keeps the
+    /// disc invariant, but a disturbance or a saturated input can push the
+    /// error out while (3.2) pushes it back in.
+    Circle,
 }
 
 impl Face {
-    pub(super) fn normal_rate(self, e_dot: Vec2) -> f64 {
-        self.sign * if self.y_axis { e_dot.y } else { e_dot.x }
+    /// The rate of ẽ along the face's outward unit normal at ẽ = `e`.
+    pub(super) fn normal_rate(self, e: Vec2, e_dot: Vec2) -> f64 {
+        match self {
+            Face::Side { y_axis, sign } => sign * if y_axis { e_dot.y } else { e_dot.x },
+            Face::Circle => e.normalize_or_zero().dot(e_dot),
+        }
     }
-    pub(super) fn other_coordinate(self, e: Vec2) -> f64 {
-        if self.y_axis {
-            e.x
-        } else {
-            e.y
+
+    /// The event function of leaving the face past a corner of the box,
+    /// ρ|other coordinate| − 1 (the circle has no corners: always −1).
+    pub(super) fn corner(self, rho: f64, e: Vec2) -> f64 {
+        match self {
+            Face::Side { y_axis: true, .. } => rho * e.x.abs() - 1.0,
+            Face::Side { y_axis: false, .. } => rho * e.y.abs() - 1.0,
+            Face::Circle => -1.0,
         }
     }
 }
@@ -38,7 +48,8 @@ pub(super) enum Regime {
     Inside,
     /// Outside the set, period k, on or off; `inv_width` = 1/Δ_k.
     Outside { k: u64, on: bool, inv_width: f64 },
-    /// Sliding on a face of the box, with the outside law of period k.
+    /// Sliding on a face of the box or on the disc's circle, with the
+    /// outside law of period k.
     Sliding {
         face: Face,
         k: u64,
@@ -279,8 +290,8 @@ impl<'a> Simulator<'a> {
         let (u_in, _) = self.applied_in(kin);
         let (u_out, _) = self.applied_out(kin, on, inv_width);
         (
-            face.normal_rate(self.rate(t, kin, u_in)),
-            face.normal_rate(self.rate(t, kin, u_out)),
+            face.normal_rate(kin.e, self.rate(t, kin, u_in)),
+            face.normal_rate(kin.e, self.rate(t, kin, u_out)),
         )
     }
 
@@ -298,8 +309,8 @@ impl<'a> Simulator<'a> {
             } => {
                 let (u_in, c_in) = self.applied_in(kin);
                 let (u_out, c_out) = self.applied_out(kin, on, inv_width);
-                let a_in = face.normal_rate(self.rate(t, kin, u_in));
-                let a_out = face.normal_rate(self.rate(t, kin, u_out));
+                let a_in = face.normal_rate(kin.e, self.rate(t, kin, u_in));
+                let a_out = face.normal_rate(kin.e, self.rate(t, kin, u_out));
                 let denom = a_out - a_in;
                 let alpha = if denom < 0.0 {
                     (a_out / denom).clamp(0.0, 1.0)
@@ -399,7 +410,7 @@ impl<'a> Simulator<'a> {
                 let (a_in, a_out) = self.face_rates(p.t, &p.kin, face, on, inv_width);
                 v[0] = -a_in;
                 v[1] = a_out;
-                v[2] = self.rho * face.other_coordinate(p.kin.e).abs() - 1.0;
+                v[2] = face.corner(self.rho, p.kin.e);
                 thr[2] = G_EPS;
                 (v, thr, 3)
             }
@@ -438,9 +449,14 @@ impl<'a> Simulator<'a> {
                 let a_out = kin.e.dot(rate_out);
                 match verdict(a_in, a_out) {
                     Some(true) => Regime::Inside,
-                    // The inside law always points into the disc, so a
-                    // sliding verdict cannot occur; treat it as outside.
-                    Some(false) | None => outside,
+                    Some(false) => outside,
+                    // (3.1) points out (a disturbance, a limit) and (3.2) in.
+                    None => Regime::Sliding {
+                        face: Face::Circle,
+                        k,
+                        on,
+                        inv_width,
+                    },
                 }
             }
             SwitchingSet::Box => {
@@ -448,7 +464,7 @@ impl<'a> Simulator<'a> {
                 let faces: Vec<Face> = [(false, kin.e.x), (true, kin.e.y)]
                     .into_iter()
                     .filter(|&(_, c)| (r * c.abs() - 1.0).abs() <= 1e-9)
-                    .map(|(y_axis, c)| Face {
+                    .map(|(y_axis, c)| Face::Side {
                         y_axis,
                         sign: c.signum(),
                     })
@@ -462,7 +478,12 @@ impl<'a> Simulator<'a> {
                 }
                 let verdicts: Vec<Option<bool>> = faces
                     .iter()
-                    .map(|f| verdict(f.normal_rate(rate_in), f.normal_rate(rate_out)))
+                    .map(|f| {
+                        verdict(
+                            f.normal_rate(kin.e, rate_in),
+                            f.normal_rate(kin.e, rate_out),
+                        )
+                    })
                     .collect();
                 if verdicts.contains(&Some(false)) {
                     return outside;
@@ -479,7 +500,7 @@ impl<'a> Simulator<'a> {
                         let other_ok = faces.iter().all(|f| {
                             f == face || {
                                 let (u, _) = self.input(t, &kin, sliding);
-                                f.normal_rate(self.rate(t, &kin, u)) <= 0.0
+                                f.normal_rate(kin.e, self.rate(t, &kin, u)) <= 0.0
                             }
                         });
                         if other_ok {
@@ -531,25 +552,49 @@ impl<'a> Simulator<'a> {
         }
     }
 
-    /// Moves M so that the sliding face coordinate is exactly ±1/ρ.
+    /// Moves M so that the error lies on `face`: the face coordinate is
+    /// exactly ±1/ρ, or |ẽ| = 1/ρ on the circle, in the closed set.
     pub(super) fn project_onto_face(&self, t: f64, y: &mut State, face: Face) {
-        let kin = self.kinematics(t, y);
         // The largest |ẽ| with ρ|ẽ| ≤ 1 in floating point, so that a sliding
         // state is in the closed set exactly.
         let mut half_side = 1.0 / self.rho;
         while self.rho * half_side > 1.0 {
             half_side = f64::from_bits(half_side.to_bits() - 1);
         }
-        let target = face.sign * half_side;
         let (sin, cos) = y[2].sin_cos();
-        // Shifting M by δ along i_M lowers ẽx by δ and keeps ẽy; along j_M
-        // it lowers ẽy by δ and keeps ẽx.
-        let (delta, dir) = if face.y_axis {
-            (kin.e.y - target, Vec2::new(-sin, cos))
-        } else {
-            (kin.e.x - target, Vec2::new(cos, sin))
+        // Shifting M by δ (world) shifts N by δ and so ẽ by −δ in the body
+        // frame: along i_M it lowers ẽx by δ, along j_M ẽy.
+        let (i_m, j_m) = (Vec2::new(cos, sin), Vec2::new(-sin, cos));
+        let m = Vec2::new(y[0], y[1]);
+        let e_in_body = self.kinematics(t, y).e;
+        let shift_in_body = match face {
+            Face::Side { y_axis: true, sign } => Vec2::new(0.0, e_in_body.y - sign * half_side),
+            Face::Side {
+                y_axis: false,
+                sign,
+            } => Vec2::new(e_in_body.x - sign * half_side, 0.0),
+            Face::Circle => {
+                let len = e_in_body.length();
+                if len == 0.0 {
+                    return;
+                }
+                // ẽ is recomputed from the shifted pose with rounding: aim a
+                // little inside until ρ|ẽ| ≤ 1 holds for the recomputed ẽ.
+                let mut radius = half_side;
+                for _ in 0..8 {
+                    let shift = e_in_body * (1.0 - radius / len);
+                    let moved = m + shift.x * i_m + shift.y * j_m;
+                    let trial = [moved.x, moved.y, y[2], y[3], y[4]];
+                    if self.g(self.kinematics(t, &trial).e) <= 0.0 {
+                        break;
+                    }
+                    radius *= 1.0 - 4.0 * f64::EPSILON;
+                }
+                e_in_body * (1.0 - radius / len)
+            }
         };
-        y[0] += delta * dir.x;
-        y[1] += delta * dir.y;
+        let shift = shift_in_body.x * i_m + shift_in_body.y * j_m;
+        y[0] = m.x + shift.x;
+        y[1] = m.y + shift.y;
     }
 }
