@@ -138,3 +138,107 @@ fn the_last_sample_at_a_switching_instant_has_the_mode_after_it() {
         }
     }
 }
+
+/// Sliding on a face of the box ends where the state reaches a corner: past
+/// it the face is no longer part of ∂Ωρ. Found by a random search (one run
+/// in 16 000 that slides into a corner, here on ẽx = 1/ρ into ẽy = −1/ρ at
+/// t ≈ 4.276 s, with the schedule on and a turn disturbance). Every sliding
+/// sample stays in the box, and the exit is at the corner.
+#[test]
+fn sliding_into_a_corner_leaves_the_face_there() {
+    let s = paper(&[
+        "theta0=0.9115020358058932",
+        "t_end=6",
+        "sample_dt=0.001",
+        "x0=-0.0869767102342971",
+        "y0=0.45849452891322817",
+        "k1=0.13700827012742672",
+        "k2=0.560647120675724",
+        "rho=17.449708275159644",
+        "disturbance.omega=0.1",
+    ]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let rho = s.problem.controller.rho;
+    let at_corner = |e: glam::DVec2| {
+        (rho * e.x.abs() - 1.0).abs() < 1e-9 && (rho * e.y.abs() - 1.0).abs() < 1e-9
+    };
+    let exits: Vec<_> = run
+        .transitions
+        .iter()
+        .filter(|tr| tr.from == Mode::Sliding && at_corner(tr.e))
+        .collect();
+    let last = run.transitions.last();
+    assert_eq!(
+        exits.len(),
+        1,
+        "exits at a corner: {exits:?}; last change {last:?}"
+    );
+    assert!((exits[0].t - 4.276415).abs() < 1e-5, "{:?}", exits[0]);
+    let sliding = run.samples.iter().filter(|p| p.mode == Mode::Sliding);
+    let mut count = 0;
+    for p in sliding {
+        count += 1;
+        let g = rho * p.e.x.abs().max(p.e.y.abs()) - 1.0;
+        assert!(g <= 1e-9, "t = {}: sliding outside the box, g = {g:e}", p.t);
+    }
+    assert!(count > 100, "{count} sliding samples");
+}
+
+/// Two event functions that fire within one probe sub-interval of a step
+/// are handled in time order. With θ(0) = 3 and the continuous law, |v| and
+/// |ω| both grow over the first 1.27 s, so an unlimited run gives limits
+/// that v and ω first reach 1e-4 s apart (v first, then ω first): the
+/// limited run is the unlimited one up to the earlier instant, where its
+/// limit must start biting. Taking the later root first would let that
+/// input run past its limit for 1e-4 s (by about 1e-5 of it).
+#[test]
+fn two_limits_reached_1e_4_s_apart_bite_in_time_order() {
+    let free = paper(&[
+        "controller=continuous",
+        "theta0=3",
+        "t_end=1.2",
+        "sample_dt=1e-4",
+    ]);
+    let unlimited = simulate(&free.problem, &free.options).unwrap();
+    let at = |t: f64| {
+        let i = (t / 1e-4).round() as usize;
+        let s = &unlimited.samples[i];
+        assert!((s.t - t).abs() < 1e-12);
+        s.input
+    };
+    let mut cases = 0;
+    for t1 in [0.3, 0.5, 0.7, 0.9] {
+        for (t_v, t_omega) in [(t1, t1 + 1e-4), (t1 + 1e-4, t1)] {
+            let (v_limit, omega_limit) = (at(t_v).v.abs(), at(t_omega).omega.abs());
+            let sets = [
+                "controller=continuous".to_string(),
+                "theta0=3".into(),
+                "t_end=1.2".into(),
+                format!("actuators.v_limit={v_limit:?}"),
+                format!("actuators.omega_limit={omega_limit:?}"),
+            ];
+            let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+            let s = paper(&sets);
+            let run = simulate(&s.problem, &s.options).unwrap();
+            let m = &run.metrics;
+            // The step that ends where a limit starts biting ends on the
+            // crossing to rounding (its last input may be an ulp over).
+            let over = |peak: f64, limit: f64| peak > limit * (1.0 + 1e-12);
+            assert!(
+                !over(m.peak_v, v_limit) && !over(m.peak_omega, omega_limit),
+                "limits reached at {t_v} and {t_omega} s: peak v {} (limit {v_limit}), peak ω {} (limit {omega_limit})",
+                m.peak_v,
+                m.peak_omega
+            );
+            // Saturated from the earlier instant on (both keep biting).
+            let first = t_v.min(t_omega);
+            assert!(
+                (m.time_saturated - (1.2 - first)).abs() < 1e-9,
+                "saturated for {} s, from {first} s",
+                m.time_saturated
+            );
+            cases += 1;
+        }
+    }
+    assert_eq!(cases, 8);
+}
