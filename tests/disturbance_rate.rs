@@ -14,7 +14,7 @@
 //! circle's normal ẽ/|ẽ|, and both laws' rates by hand across it).
 
 use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode, Run};
+use intertrack::sim::{simulate, Mode, Run, SwitchingSet};
 
 const D: f64 = 0.2;
 const RHO: f64 = 9.8;
@@ -330,4 +330,54 @@ fn a_drift_past_the_disc_slides_on_its_circle() {
 #[test]
 fn a_turn_disturbance_slides_on_the_circle_of_the_disc() {
     assert_slides_on_the_circle([0.0, 0.0, 0.3, 0.0, 0.0, 0.0]);
+}
+
+/// Where the error is put on the circle (entering the sliding mode, and
+/// after each step, whose Runge–Kutta error drifts it off by up to 2e-10),
+/// it lies in the closed disc to a few ulps: −8e-16·k ≤ ρ|ẽ| − 1 ≤ 0 with
+/// k ≤ 8 tries. Seen at each transition into sliding (its ẽ is taken after
+/// the projection) and at the last sample of runs that end while sliding,
+/// one in the middle of each sliding interval (that sample is the state
+/// after the last step's projection).
+#[test]
+fn the_error_is_put_on_the_circle_to_a_few_ulps() {
+    let drift = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let run = sliding_with(drift, "set=disc");
+    // The set's own membership function, as the simulator and the samples'
+    // `mode` read it (ρ·sqrt(ẽx² + ẽy²) − 1; hypot may differ by an ulp).
+    let g = |e: [f64; 2]| SwitchingSet::Disc.g(RHO, glam::DVec2::from(e));
+    let in_closed_disc = |what: &str, t: f64, g: f64| {
+        assert!(
+            (-1e-14..=0.0).contains(&g),
+            "{what} at t = {t}: ρ|ẽ| − 1 = {g:e}"
+        );
+    };
+    let mut ends = Vec::new();
+    for w in run.transitions.windows(2) {
+        if w[0].to == Mode::Sliding {
+            in_closed_disc("entering sliding", w[0].t, g(w[0].e.to_array()));
+            ends.push(0.5 * (w[0].t + w[1].t));
+        }
+    }
+    assert!(ends.len() >= 10, "{} sliding intervals", ends.len());
+    let keys = ["vx", "vy", "omega", "vx_amp", "vy_amp", "frequency"];
+    for t_end in ends {
+        let sets: Vec<String> = keys
+            .iter()
+            .zip(drift)
+            .map(|(k, v)| format!("disturbance.{k}={v}"))
+            .chain([
+                format!("t_end={t_end:?}"),
+                format!("sample_dt={t_end:?}"),
+                "set=disc".into(),
+            ])
+            .collect();
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+        let s = Scenario::load(&path, &sets).unwrap();
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let last = run.samples.last().unwrap();
+        assert_eq!((last.t, last.mode), (t_end, Mode::Sliding));
+        in_closed_disc("the end of a run", t_end, g(error_of(last)));
+    }
 }
