@@ -334,11 +334,12 @@ fn a_turn_disturbance_slides_on_the_circle_of_the_disc() {
 
 /// Where the error is put on the circle (entering the sliding mode, and
 /// after each step, whose Runge–Kutta error drifts it off by up to 2e-10),
-/// it lies in the closed disc to a few ulps: −8e-16·k ≤ ρ|ẽ| − 1 ≤ 0 with
-/// k ≤ 8 tries. Seen at each transition into sliding (its ẽ is taken after
-/// the projection) and at the last sample of runs that end while sliding,
-/// one in the middle of each sliding interval (that sample is the state
-/// after the last step's projection).
+/// it lies in the closed disc to a few ulps: −2e-15 ≤ ρ|ẽ| − 1 ≤ 0 (here
+/// −1e-15 at worst: at most one retry 4 ulps further in; eight retries would
+/// leave −7e-15). Seen at each transition into sliding (its ẽ is taken
+/// after the projection) and at the last sample of runs that end while
+/// sliding, one in the middle of each sliding interval (that sample is the
+/// state after the last step's projection).
 #[test]
 fn the_error_is_put_on_the_circle_to_a_few_ulps() {
     let drift = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0];
