@@ -349,7 +349,7 @@ fn the_error_is_put_on_the_circle_to_a_few_ulps() {
     let g = |e: [f64; 2]| SwitchingSet::Disc.g(RHO, glam::DVec2::from(e));
     let in_closed_disc = |what: &str, t: f64, g: f64| {
         assert!(
-            (-1e-14..=0.0).contains(&g),
+            (-2e-15..=0.0).contains(&g),
             "{what} at t = {t}: ρ|ẽ| − 1 = {g:e}"
         );
     };
