@@ -50,7 +50,9 @@ pub enum SwitchingSet {
     Box,
     /// The disc |ẽ| ≤ 1/ρ inscribed in the box: the sublevel set
     /// V ≤ 1/(2ρ²) that the proof of Theorem 1 actually reaches, and which
-    /// (3.1) keeps invariant.
+    /// (3.1) keeps invariant for the ideal robot (a disturbance or a
+    /// saturated input can push the error out through the circle, where it
+    /// then slides while (3.2) pushes it back).
     Disc,
 }
 
