@@ -566,6 +566,7 @@ impl<'a> Simulator<'a> {
         // frame: along i_M it lowers ẽx by δ, along j_M ẽy.
         let (i_m, j_m) = (Vec2::new(cos, sin), Vec2::new(-sin, cos));
         let m = Vec2::new(y[0], y[1]);
+        let moved = |shift_in_body: Vec2| m + shift_in_body.x * i_m + shift_in_body.y * j_m;
         let e_in_body = self.kinematics(t, y).e;
         let shift_in_body = match face {
             Face::Side { y_axis: true, sign } => Vec2::new(0.0, e_in_body.y - sign * half_side),
@@ -579,22 +580,24 @@ impl<'a> Simulator<'a> {
                     return;
                 }
                 // ẽ is recomputed from the shifted pose with rounding: aim a
-                // little inside until ρ|ẽ| ≤ 1 holds for the recomputed ẽ.
+                // little inside until ρ|ẽ| ≤ 1 holds for the recomputed ẽ
+                // (in practice at most one retry, 4 ulps further in).
                 let mut radius = half_side;
+                let mut shift = Vec2::ZERO;
                 for _ in 0..8 {
-                    let shift = e_in_body * (1.0 - radius / len);
-                    let moved = m + shift.x * i_m + shift.y * j_m;
-                    let trial = [moved.x, moved.y, y[2], y[3], y[4]];
+                    shift = e_in_body * (1.0 - radius / len);
+                    let m_trial = moved(shift);
+                    let trial = [m_trial.x, m_trial.y, y[2], y[3], y[4]];
                     if self.g(self.kinematics(t, &trial).e) <= 0.0 {
                         break;
                     }
                     radius *= 1.0 - 4.0 * f64::EPSILON;
                 }
-                e_in_body * (1.0 - radius / len)
+                shift
             }
         };
-        let shift = shift_in_body.x * i_m + shift_in_body.y * j_m;
-        y[0] = m.x + shift.x;
-        y[1] = m.y + shift.y;
+        let m_on_face = moved(shift_in_body);
+        y[0] = m_on_face.x;
+        y[1] = m_on_face.y;
     }
 }
