@@ -190,7 +190,7 @@ fn sliding_into_a_corner_leaves_the_face_there() {
 /// that v and ω first reach 1e-4 s apart (v first, then ω first): the
 /// limited run is the unlimited one up to the earlier instant, where its
 /// limit must start biting. Taking the later root first would let that
-/// input run past its limit for 1e-4 s (by about 1e-5 of it).
+/// input run past its limit for 1e-4 s (by 5e-5 of it at t = 0.3 s).
 #[test]
 fn two_limits_reached_1e_4_s_apart_bite_in_time_order() {
     let free = paper(&[
