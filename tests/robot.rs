@@ -217,7 +217,11 @@ fn limits_that_never_bite_change_nothing_bit_for_bit() {
             sets.push(&sat);
             // A zero disturbance is no disturbance either.
             sets.push("disturbance.vx=0");
-            let robot = run(&load(file, &sets));
+            let mut robot = run(&load(file, &sets));
+            // The theorem check names the limits (Theorem 1 is about the
+            // ideal robot, whether or not they bite); nothing else differs.
+            let note = robot.theorem.warnings.pop().expect("the real-robot note");
+            assert!(note.contains("adds actuator limits:"), "{note}");
             assert_eq!(robot, ideal, "{file} with {saturation}");
             assert_eq!(robot.metrics.time_saturated, 0.0);
         }

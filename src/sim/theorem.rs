@@ -82,6 +82,37 @@ impl TheoremCheck {
                     .to_string(),
             );
         }
+        // Theorem 1 and the disc's invariance are about the ideal robot.
+        let actuators = problem.actuators.as_ref();
+        let mut beyond = Vec::new();
+        if actuators.is_some_and(|a| a.has_limits()) {
+            beyond.push("actuator limits");
+        }
+        if actuators.is_some_and(|a| a.v_gain != 1.0 || a.omega_gain != 1.0) {
+            beyond.push("actuator gains");
+        }
+        if problem.disturbance.is_some_and(|w| !w.is_zero()) {
+            beyond.push("a disturbance");
+        }
+        if problem.digital.is_some() {
+            beyond.push("a digital controller");
+        }
+        if !beyond.is_empty() {
+            let disc = match c.set {
+                SwitchingSet::Disc => {
+                    "; nor is the disc invariant under (3.1) then: the error can be pushed \
+                     out through its circle (in continuous time it then slides there while \
+                     (3.2) pushes it back)"
+                }
+                // The box's own note says the disc is invariant: not here.
+                SwitchingSet::Box => "; nor, with them, is the disc |ẽ| ≤ 1/ρ invariant",
+            };
+            warnings.push(format!(
+                "Theorem 1 is about the ideal continuous-time robot, and this scenario adds {}: \
+                 (3.3) does not cover them{disc}",
+                beyond.join(", ")
+            ));
+        }
         TheoremCheck {
             v_max,
             lhs,
@@ -106,6 +137,7 @@ impl TheoremCheck {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::robot::{Actuators, Digital, Disturbance};
     use crate::sim::{Controller, ControllerKind, Pose, Reference, Robot, Schedule};
     use glam::DVec2;
 
@@ -196,5 +228,66 @@ mod tests {
         only(&check(0.1, 0.1, SwitchingSet::Disc), "(3.3) fails");
         // The printed reading alone: only that the proof needs the minimum.
         only(&check(1.0, 0.1, SwitchingSet::Disc), "the proof needs");
+    }
+
+    /// The real-robot layer is named where it is present, and on the disc
+    /// its invariance is taken back; an ideal `[actuators]` (no limits, unit
+    /// gains) and a zero disturbance add nothing.
+    #[test]
+    fn the_real_robot_layer_is_beyond_the_theorem() {
+        let quiet = |mut p: Problem| {
+            p.actuators = Some(Actuators::default());
+            p.disturbance = Some(Disturbance::default());
+            assert!(TheoremCheck::evaluate(&p).warnings.is_empty());
+        };
+        quiet(line_problem(0.3, 0.3, 1.0, SwitchingSet::Disc));
+        let warned = |p: &Problem| {
+            let check = TheoremCheck::evaluate(p);
+            assert_eq!(check.warnings.len(), 1, "{:?}", check.warnings);
+            check.warnings[0].clone()
+        };
+        let mut p = line_problem(0.3, 0.3, 1.0, SwitchingSet::Disc);
+        p.disturbance = Some(Disturbance {
+            omega: 0.3,
+            ..Disturbance::default()
+        });
+        let w = warned(&p);
+        assert!(w.contains("adds a disturbance:"), "{w}");
+        assert!(w.contains("nor is the disc invariant"), "{w}");
+        let mut p = line_problem(0.3, 0.3, 1.0, SwitchingSet::Disc);
+        p.actuators = Some(Actuators {
+            v_limit: Some(1.0),
+            omega_gain: 0.9,
+            ..Actuators::default()
+        });
+        p.digital = Some(Digital {
+            sample_period: 0.01,
+            delay: 0.0,
+            noise_position: 0.0,
+            noise_heading: 0.0,
+            seed: 1,
+        });
+        let w = warned(&p);
+        assert!(
+            w.contains("adds actuator limits, actuator gains, a digital controller:"),
+            "{w}"
+        );
+        assert!(w.contains("nor is the disc invariant"), "{w}");
+        // On the box the real-robot note takes back the box note's "the disc
+        // is invariant".
+        let mut p = line_problem(0.3, 0.3, 1.0, SwitchingSet::Box);
+        p.disturbance = Some(Disturbance {
+            vx: 0.1,
+            ..Disturbance::default()
+        });
+        let check = TheoremCheck::evaluate(&p);
+        assert_eq!(check.warnings.len(), 2, "{:?}", check.warnings);
+        assert!(check.warnings[0].contains("not invariant"));
+        assert!(check.warnings[1].contains("adds a disturbance:"));
+        assert!(
+            check.warnings[1].contains("nor, with them, is the disc"),
+            "{:?}",
+            check.warnings
+        );
     }
 }
