@@ -210,6 +210,9 @@ mod tests {
         // σ = 2·rhs − 4ρ v_max T.
         assert!((printed_only.sigma_printed - (2.0 * 1.0 - 0.4)).abs() < 1e-15);
         assert!((printed_only.sigma_proof - (2.0 * 0.1 - 0.4)).abs() < 1e-15);
+        // And where the gains are not 1 (so that 2·rhs and 2/rhs differ).
+        assert!((both.sigma_printed - (2.0 * 0.3 - 0.4)).abs() < 1e-15);
+        assert!((both.sigma_proof - (2.0 * 0.3 - 0.4)).abs() < 1e-15);
     }
 
     #[test]
