@@ -445,14 +445,17 @@ impl<'a> Simulator<'a> {
         };
         match self.set {
             SwitchingSet::Disc => {
-                let a_in = kin.e.dot(rate_in);
-                let a_out = kin.e.dot(rate_out);
+                let circle = Face::Circle;
+                let (a_in, a_out) = (
+                    circle.normal_rate(kin.e, rate_in),
+                    circle.normal_rate(kin.e, rate_out),
+                );
                 match verdict(a_in, a_out) {
                     Some(true) => Regime::Inside,
                     Some(false) => outside,
                     // (3.1) points out (a disturbance, a limit) and (3.2) in.
                     None => Regime::Sliding {
-                        face: Face::Circle,
+                        face: circle,
                         k,
                         on,
                         inv_width,
