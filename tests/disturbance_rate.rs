@@ -27,13 +27,16 @@ const WIDTH: f64 = 0.07;
 /// (vx, vy, omega, vx_amp, vy_amp, frequency)
 type Drift = [f64; 6];
 
-fn sliding_with(drift: Drift, set: &str) -> Run {
+/// `sliding.toml` with the drift, over 6 s sampled every 1 ms, then the
+/// `extra` settings (which override those two).
+fn sliding_with(drift: Drift, extra: &[&str]) -> Run {
     let keys = ["vx", "vy", "omega", "vx_amp", "vy_amp", "frequency"];
     let sets: Vec<String> = keys
         .iter()
         .zip(drift)
         .map(|(k, v)| format!("disturbance.{k}={v}"))
-        .chain(["t_end=6", "sample_dt=0.001", set].map(String::from))
+        .chain(["t_end=6", "sample_dt=0.001"].map(String::from))
+        .chain(extra.iter().map(|e| e.to_string()))
         .collect();
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
@@ -151,7 +154,7 @@ fn near_a_switching_instant(t: f64) -> bool {
 /// mode's law (for sliding, the segment of the two laws' inputs), and how
 /// many samples slid on an x-face and a y-face.
 fn check(drift: Drift) -> (f64, f64, f64, [usize; 2]) {
-    let run = sliding_with(drift, "set=box");
+    let run = sliding_with(drift, &["set=box"]);
     no_mode_lasts_zero_time(&run, drift);
     let samples = &run.samples;
     let (mut normal, mut tangential, mut blend, mut law, mut count) =
@@ -253,7 +256,7 @@ fn radial(e: [f64; 2], rate: [f64; 2]) -> f64 {
 /// (3.1) points out of the disc and (3.2) into it, by hand (Filippov's
 /// condition). Returns the number of sliding samples.
 fn assert_slides_on_the_circle(drift: Drift) -> usize {
-    let run = sliding_with(drift, "set=disc");
+    let run = sliding_with(drift, &["set=disc"]);
     no_mode_lasts_zero_time(&run, drift);
     assert!(
         run.metrics.first_entry.is_some(),
@@ -343,7 +346,7 @@ fn a_turn_disturbance_slides_on_the_circle_of_the_disc() {
 #[test]
 fn the_error_is_put_on_the_circle_to_a_few_ulps() {
     let drift = [0.05, 0.0, 0.0, 0.0, 0.0, 0.0];
-    let run = sliding_with(drift, "set=disc");
+    let run = sliding_with(drift, &["set=disc"]);
     // The set's own membership function, as the simulator and the samples'
     // `mode` read it (ρ·sqrt(ẽx² + ẽy²) − 1; hypot may differ by an ulp).
     let g = |e: [f64; 2]| SwitchingSet::Disc.g(RHO, glam::DVec2::from(e));
@@ -361,22 +364,9 @@ fn the_error_is_put_on_the_circle_to_a_few_ulps() {
         }
     }
     assert!(ends.len() >= 10, "{} sliding intervals", ends.len());
-    let keys = ["vx", "vy", "omega", "vx_amp", "vy_amp", "frequency"];
     for t_end in ends {
-        let sets: Vec<String> = keys
-            .iter()
-            .zip(drift)
-            .map(|(k, v)| format!("disturbance.{k}={v}"))
-            .chain([
-                format!("t_end={t_end:?}"),
-                format!("sample_dt={t_end:?}"),
-                "set=disc".into(),
-            ])
-            .collect();
-        let path =
-            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
-        let s = Scenario::load(&path, &sets).unwrap();
-        let run = simulate(&s.problem, &s.options).unwrap();
+        let horizon = [format!("t_end={t_end:?}"), format!("sample_dt={t_end:?}")];
+        let run = sliding_with(drift, &["set=disc", &horizon[0], &horizon[1]]);
         let last = run.samples.last().unwrap();
         assert_eq!((last.t, last.mode), (t_end, Mode::Sliding));
         in_closed_disc("the end of a run", t_end, g(error_of(last)));
