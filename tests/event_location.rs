@@ -242,3 +242,27 @@ fn two_limits_reached_1e_4_s_apart_bite_in_time_order() {
     }
     assert_eq!(cases, 8);
 }
+
+/// A located crossing costs two recomputed steps: one to the Illinois
+/// root on the dense output, and one Newton correction, after which the
+/// next correction is below an ulp of the time and is not taken. The cost
+/// is read off the solver's counters (`evaluations` counts every
+/// evaluation of the field): a Dormand–Prince step evaluates the field 6
+/// times (its 7th stage is the next step's first), each mode change once,
+/// and the start twice (the first derivative, and the trial step of the
+/// initial step size); what is left is the event location's, 6 a
+/// recomputed step.
+#[test]
+fn a_crossing_is_located_with_one_newton_correction() {
+    // Runs with one located crossing and no sliding.
+    for sets in [&["theta0=2", "set=disc"][..], &["x0=-0.5", "theta0=1"]] {
+        let s = paper(sets);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        let st = run.stats;
+        assert_eq!(st.events, 1, "{sets:?}");
+        assert_eq!(run.metrics.time_in_mode[Mode::Sliding.index()], 0.0);
+        let stepping = 6 * (st.accepted + st.rejected) + run.transitions.len() as u64 + 2;
+        let locating = st.evaluations - stepping;
+        assert_eq!(locating, 2 * 6, "{sets:?}: {st:?}");
+    }
+}

@@ -212,3 +212,49 @@ fn the_former_stall_slides_on_the_circle() {
     assert_eq!(first, slides[0].t);
     assert!(run.stats.accepted + run.stats.rejected < 10_000);
 }
+
+/// A piece that is longer than the step by less than 1 % of the step is
+/// finished in one stretched step, not with a sliver step after it; past
+/// 1 % the sliver is its own step. With h_max = 1 ms (the paper's
+/// continuous run wants longer steps, so every step is 1 ms) the grid is
+/// k ms: 100 steps reach 0.1 s, and a horizon up to 0.99 % of a step past
+/// it still takes 100.
+#[test]
+fn the_last_step_of_a_piece_is_stretched_over_a_sliver() {
+    let steps = |t_end: f64| {
+        let t_end = format!("t_end={t_end}");
+        let s = paper(&["controller=continuous", "simulation.h_max=0.001", &t_end]);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert_eq!(run.stats.rejected, 0, "{t_end}");
+        run.stats.accepted
+    };
+    for t_end in [0.1, 0.1 + 0.5e-5, 0.1 + 0.99e-5] {
+        assert_eq!(steps(t_end), 100, "t_end = {t_end}");
+    }
+    for t_end in [0.1 + 1.01e-5, 0.1 + 2e-5, 0.1 + 0.5e-3] {
+        assert_eq!(steps(t_end), 101, "t_end = {t_end}");
+    }
+}
+
+/// A run that ends in the middle of an on phase has switched only at the
+/// schedule's instants before its end: no switch is taken at t_end itself
+/// unless t_end is one (then it is, since modes are right-continuous).
+#[test]
+fn a_run_ends_without_a_switch_of_its_own() {
+    // Far outside for the whole run: every instant kT, kT + Δ switches.
+    let instants = |t_end: &str| {
+        let s = paper(&["x0=-3", t_end]);
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert_eq!(run.metrics.switches, run.transitions.len());
+        run.transitions.iter().map(|tr| tr.t).collect::<Vec<_>>()
+    };
+    let mid_phase = [0.07, 0.1, 0.17, 0.2];
+    for (got, want) in instants("t_end=0.25").iter().zip(mid_phase) {
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+    }
+    assert_eq!(instants("t_end=0.25").len(), 4);
+    assert_eq!(instants("t_end=0.2").len(), 4);
+    let at_an_instant = instants("t_end=0.27");
+    assert_eq!(at_an_instant.len(), 5);
+    assert!((at_an_instant[4] - 0.27).abs() < 1e-12);
+}
