@@ -258,3 +258,19 @@ fn a_run_ends_without_a_switch_of_its_own() {
     assert_eq!(at_an_instant.len(), 5);
     assert!((at_an_instant[4] - 0.27).abs() < 1e-12);
 }
+
+/// A zero horizon (the initial state alone) has one sample and defined
+/// fractions: no time has passed, so the control counts as active and
+/// nothing as saturated (not 0/0).
+#[test]
+fn a_zero_horizon_has_one_sample_and_defined_fractions() {
+    let mut s = Scenario::shipped("gritsbot", &[]).unwrap();
+    s.problem.digital = None;
+    s.options.t_end = 0.0;
+    let run = simulate(&s.problem, &s.options).unwrap();
+    assert_eq!(run.samples.len(), 1);
+    assert_eq!(run.samples[0].t, 0.0);
+    assert_eq!(run.metrics.active_fraction, 1.0);
+    assert_eq!(run.metrics.saturated_fraction, 0.0);
+    assert_eq!(run.stats.accepted, 0);
+}

@@ -206,7 +206,124 @@ pub(super) fn refine_event(
 
 #[cfg(test)]
 mod tests {
-    use super::illinois;
+    use super::*;
+    use crate::sim::model::{Controller, ControllerKind, Pose, Problem, Robot, SwitchingSet};
+    use crate::sim::{Reference, Schedule};
+    use glam::DVec2 as Vec2;
+
+    /// The paper's example (box set), its robot placed for [`re_entry`].
+    fn paper_with(m: Vec2, theta: f64) -> Problem {
+        Problem {
+            robot: Robot {
+                d: 0.2,
+                initial: Pose { m, theta },
+                width: None,
+            },
+            reference: Reference::PaperCircle,
+            controller: Controller {
+                kind: ControllerKind::Intermittent,
+                k1: 0.2,
+                k2: 1.0,
+                rho: 9.8,
+                set: SwitchingSet::Box,
+            },
+            schedule: Schedule::Periodic {
+                period: 0.1,
+                width: 0.07,
+            },
+            actuators: None,
+            disturbance: None,
+            digital: None,
+        }
+    }
+
+    /// An off phase at t = 0 whose error starts `inside` (m) within the
+    /// face ẽx = −1/ρ and drifts in at ρ·ẽx' = ρ·0.1·sin θ = 9.8e-4 /s (the
+    /// robot stands still, P moves at (0, 0.1) m/s, θ = 1e-3): the outside
+    /// regime's re-entry function −g starts at ρ·inside and crosses its
+    /// threshold G_EPS = 1e-13 at (1e-13 − ρ·inside)/9.8e-4 s.
+    /// Returns the located event (time, index, level), the refined time and
+    /// the event function's value there, and that crossing time.
+    fn re_entry(inside: f64) -> ((f64, usize, f64), f64, f64, f64) {
+        let rho = 9.8;
+        let theta = 1e-3_f64;
+        // ẽ = R(θ)ᵀ(P − N) = (−(1/ρ − inside), 0) at t = 0, where P = 0.
+        let e_in_body = Vec2::new(-(1.0 / rho - inside), 0.0);
+        let (sin, cos) = theta.sin_cos();
+        let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
+        let n = -world_from_body(e_in_body);
+        let m = n - 0.2 * Vec2::new(cos, sin);
+        let problem = paper_with(m, theta);
+        let mut sim = Simulator::new(&problem);
+        let regime = Regime::Outside {
+            k: 0,
+            on: false,
+            inv_width: 1.0 / 0.07,
+        };
+        let opts = SimOptions::default();
+        let y0 = [m.x, m.y, theta, 0.0, 0.0];
+        let f0 = sim.field(0.0, &y0, regime);
+        let h = 1e-4;
+        let step = dopri5_step(
+            &mut |t, y| sim.field(t, y, regime),
+            0.0,
+            &y0,
+            &f0,
+            h,
+            opts.rtol,
+            opts.atol,
+        );
+        let value = |sim: &Simulator<'_>, t: f64, y: &State| {
+            sim.event_values(&sim.point(t, y, regime), regime).0[0]
+        };
+        let v0 = value(&sim, 0.0, &y0);
+        let rate = rho * 0.1 * theta.sin();
+        let crossing = (1e-13 - v0) / rate;
+        let probes = probe(&sim, &step, h, regime, Some(&y0));
+        let found = find_event(&sim, &step, h, regime, &probes).expect("it re-enters");
+        let (t_ev, s) = refine_event(
+            &mut sim,
+            &step,
+            &y0,
+            &f0,
+            found.0,
+            regime,
+            (found.1, found.2),
+            &opts,
+        );
+        (found, t_ev, value(&sim, t_ev, &s.y1), crossing)
+    }
+
+    /// A step that starts between the boundary and the threshold (just
+    /// inside, in the outside regime: where a crossing was handed on by
+    /// rounding) looks for the threshold, not for the boundary it is
+    /// already past: the Illinois root and the Newton-refined time are
+    /// where −g = 1e-13, 5.1e-11 s in.
+    #[test]
+    fn a_step_that_starts_within_the_threshold_finds_the_threshold() {
+        let ((t_found, index, level), t_ev, value, crossing) = re_entry(5e-14 / 9.8);
+        assert_eq!((index, level), (0, 1e-13));
+        assert!((crossing - 5.1e-11).abs() < 0.1e-11, "{crossing}");
+        // The event function is ρ|ẽx| − 1 with |ẽx| ≈ 0.1 m, so it carries
+        // rounding of ~1e-16, which is 1e-13 s at this slow rate: the root is
+        // known to that, and Illinois ends within its tolerance of 1e-13 s.
+        assert!(
+            (t_found - crossing).abs() < 3e-13,
+            "{t_found} vs {crossing}"
+        );
+        // Newton puts the event function on the threshold to rounding.
+        assert!((value - 1e-13).abs() < 1e-15, "{value:e} at {t_ev}");
+        assert!((t_ev - crossing).abs() < 3e-13, "{t_ev} vs {crossing}");
+    }
+
+    /// A step that starts past the threshold (2e-13 inside) fires at once,
+    /// at its start.
+    #[test]
+    fn a_step_that_starts_past_the_threshold_fires_at_its_start() {
+        let ((t_found, index, level), _, _, crossing) = re_entry(2e-13 / 9.8);
+        assert!(crossing < 0.0, "{crossing}");
+        assert_eq!((t_found, index, level), (0.0, 0, 1e-13));
+    }
 
     /// `f`, with an exact zero moved just below it: the search must end by
     /// the width of its bracket, not by landing on a zero.
