@@ -15,11 +15,10 @@ pub(crate) fn illinois(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64, 
         if hi - lo <= s_tol {
             break;
         }
-        let mut s = if f_hi != f_lo {
-            (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
-        } else {
-            0.5 * (lo + hi)
-        };
+        // The secant root. f_lo ≤ 0 < f_hi keeps the denominator positive; a
+        // secant that is not strictly inside the bracket (or not finite,
+        // where the values overflow) gives way to the midpoint.
+        let mut s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
         if !(s > lo && s < hi) {
             s = 0.5 * (lo + hi);
         }
