@@ -487,3 +487,39 @@ fn gui_screenshot_to_stdout_is_refused() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--screenshot -"), "{}", stderr(&o));
 }
+
+/// A run that takes longer than a second says on stderr how far it has got
+/// (here after 0 s, through `INTERTRACK_PROGRESS_AFTER`), and still writes
+/// the whole CSV; `--quiet` says nothing.
+#[test]
+fn a_slow_run_reports_its_progress() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |quiet: bool| {
+        let mut args = vec!["simulate", "--t-end", "5", "--out", "run.csv"];
+        if quiet {
+            args.push("--quiet");
+        }
+        Command::new(env!("CARGO_BIN_EXE_intertrack"))
+            .args(&args)
+            .current_dir(dir.path())
+            .env("INTERTRACK_PROGRESS_AFTER", "0")
+            .output()
+            .expect("the binary runs")
+    };
+    let o = run(false);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("intertrack: simulating: t = "))
+        .unwrap_or_else(|| panic!("no progress line in {err}"));
+    assert!(line.contains(" s of 5.000 s after "), "{line}");
+    assert!(line.ends_with("(Ctrl-C stops it)"), "{line}");
+    // The summary follows, and the rows are all there.
+    assert!(err.contains("metrics over 5 s:"), "{err}");
+    let csv = std::fs::read_to_string(dir.path().join("run.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 501);
+    let o = run(true);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(o.stderr.is_empty(), "{}", stderr(&o));
+}

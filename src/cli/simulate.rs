@@ -1,11 +1,13 @@
 //! `intertrack simulate` and `intertrack check`, and the text report.
 
+use std::time::{Duration, Instant};
+
 use clap::Args;
 
 use super::{load, Failure, ScenarioArgs};
 use crate::output::{self, Destination};
 use crate::scenario::Scenario;
-use crate::sim::{simulate, simulate_into, Mode, Run};
+use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink};
 
 #[derive(Args, Debug)]
 pub(super) struct SimulateArgs {
@@ -49,8 +51,14 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     // One core simulates; the others format (at least one formatter).
     let cores = std::thread::available_parallelism().map_or(1, usize::from);
     let formatters = cores.saturating_sub(1).max(1);
-    let (run, written) = output::stream_csv(&mut out, formatters, |sink| {
-        simulate_into(&scenario.problem, &scenario.options, sink)
+    let first_report = (!args.quiet).then(progress_after);
+    let t_end = scenario.options.t_end;
+    let (run, written) = output::stream_csv(&mut out, formatters, |sink| match first_report {
+        Some(after) => {
+            let mut sink = Progress::new(sink, t_end, after);
+            simulate_into(&scenario.problem, &scenario.options, &mut sink)
+        }
+        None => simulate_into(&scenario.problem, &scenario.options, sink),
     });
     let run = run.map_err(run_failed(&scenario))?;
     if let Err(e) = written {
@@ -66,6 +74,83 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
         eprint!("{}", report(&scenario, &run));
     }
     Ok(())
+}
+
+/// How long a run goes before its first progress line: 1 s, or
+/// `INTERTRACK_PROGRESS_AFTER` seconds.
+fn progress_after() -> Duration {
+    std::env::var("INTERTRACK_PROGRESS_AFTER")
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .and_then(|s| Duration::try_from_secs_f64(s).ok())
+        .unwrap_or(Duration::from_secs(1))
+}
+
+/// Progress lines after the first one, this far apart.
+const REPORT_EVERY: Duration = Duration::from_secs(2);
+
+/// Samples between two looks at the clock (a look costs about as much as
+/// a tenth of a row).
+const LOOK_EVERY: u32 = 16;
+
+/// A sink that passes the samples on and, once a run has taken longer than
+/// `after`, says on stderr every [`REPORT_EVERY`] how far it has got: a
+/// slow (stiff) run is not a silent one, and the user can stop it.
+struct Progress<'a> {
+    inner: &'a mut dyn SampleSink,
+    t_end: f64,
+    start: Instant,
+    next_report: Duration,
+    count: u32,
+}
+
+impl<'a> Progress<'a> {
+    fn new(inner: &'a mut dyn SampleSink, t_end: f64, after: Duration) -> Self {
+        Progress {
+            inner,
+            t_end,
+            start: Instant::now(),
+            next_report: after,
+            count: 0,
+        }
+    }
+
+    fn look(&mut self, t: f64) {
+        let elapsed = self.start.elapsed();
+        if elapsed < self.next_report {
+            return;
+        }
+        self.next_report = elapsed + REPORT_EVERY;
+        let secs = elapsed.as_secs_f64();
+        let pace = if t > 0.0 {
+            format!(
+                "; at this pace about {:.0} s more",
+                (secs * (self.t_end - t) / t).max(0.0)
+            )
+        } else {
+            String::new()
+        };
+        eprintln!(
+            "intertrack: simulating: t = {t:.3} s of {:.3} s after {secs:.1} s{pace} (Ctrl-C stops it)",
+            self.t_end
+        );
+    }
+}
+
+impl SampleSink for Progress<'_> {
+    fn accept(&mut self, sample: &Sample) {
+        self.inner.accept(sample);
+        self.count = self.count.wrapping_add(1);
+        if self.count % LOOK_EVERY == 0 {
+            self.look(sample.t);
+        }
+    }
+    fn wants_samples(&self) -> bool {
+        self.inner.wants_samples()
+    }
+    fn reserve(&mut self, count: usize) {
+        self.inner.reserve(count);
+    }
 }
 
 pub(super) fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
