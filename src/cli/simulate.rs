@@ -25,7 +25,8 @@ pub(super) struct SimulateArgs {
     /// file) instead of text to stderr.
     #[arg(long, value_name = "FILE|-")]
     pub(super) json: Option<Destination>,
-    /// Print no summary.
+    /// Print no summary, and no progress lines (a run that takes more than
+    /// a second says every 2 s on stderr how far it has got).
     #[arg(long, short)]
     pub(super) quiet: bool,
 }
