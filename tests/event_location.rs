@@ -245,13 +245,14 @@ fn two_limits_reached_1e_4_s_apart_bite_in_time_order() {
 
 /// A located crossing costs two recomputed steps: one to the Illinois
 /// root on the dense output, and one Newton correction, after which the
-/// next correction is below an ulp of the time and is not taken. The cost
-/// is read off the solver's counters (`evaluations` counts every
-/// evaluation of the field): a Dormand–Prince step evaluates the field 6
-/// times (its 7th stage is the next step's first), each mode change once,
-/// and the start twice (the first derivative, and the trial step of the
-/// initial step size); what is left is the event location's, 6 a
-/// recomputed step.
+/// next correction is zero here (it would not move the time) and is not
+/// taken. The cost is read off the solver's counters (`evaluations` counts
+/// every evaluation of the field): a Dormand–Prince step evaluates the
+/// field 6 times (its 7th stage is the next step's first), each mode change
+/// once, and the start twice (the first derivative, and the trial step of
+/// the initial step size); what is left is the event location's, 6 per
+/// recomputed step. It pins a cost, so a cheaper locator would change it
+/// on purpose; a dearer one fails it.
 #[test]
 fn a_crossing_is_located_with_one_newton_correction() {
     // Runs with one located crossing and no sliding.

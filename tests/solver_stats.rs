@@ -248,11 +248,12 @@ fn a_run_ends_without_a_switch_of_its_own() {
         assert_eq!(run.metrics.switches, run.transitions.len());
         run.transitions.iter().map(|tr| tr.t).collect::<Vec<_>>()
     };
-    let mid_phase = [0.07, 0.1, 0.17, 0.2];
-    for (got, want) in instants("t_end=0.25").iter().zip(mid_phase) {
+    let switches_before_the_end = [0.07, 0.1, 0.17, 0.2];
+    let mid_phase = instants("t_end=0.25");
+    assert_eq!(mid_phase.len(), 4);
+    for (got, want) in mid_phase.iter().zip(switches_before_the_end) {
         assert!((got - want).abs() < 1e-12, "{got} vs {want}");
     }
-    assert_eq!(instants("t_end=0.25").len(), 4);
     assert_eq!(instants("t_end=0.2").len(), 4);
     let at_an_instant = instants("t_end=0.27");
     assert_eq!(at_an_instant.len(), 5);

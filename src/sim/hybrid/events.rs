@@ -6,7 +6,8 @@ use super::SimOptions;
 use crate::sim::model::Input;
 use crate::sim::solver::{dopri5_step, State, Step};
 
-/// Finds s in [lo, hi] with f(s) = 0, given f(lo) ≤ 0 < f(hi) (Illinois).
+/// Finds s in [lo, hi] with f(s) = 0, given f(lo) ≤ 0 < f(hi) (Illinois;
+/// where f(hi) = 0 exactly, it returns hi).
 pub(crate) fn illinois(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64, s_tol: f64) -> f64 {
     let mut f_lo = f(lo);
     let mut f_hi = f(hi);
@@ -16,8 +17,8 @@ pub(crate) fn illinois(mut f: impl FnMut(f64) -> f64, mut lo: f64, mut hi: f64, 
             break;
         }
         // The secant root. f_lo ≤ 0 < f_hi keeps the denominator positive; a
-        // secant that is not strictly inside the bracket (or not finite,
-        // where the values overflow) gives way to the midpoint.
+        // secant that is not strictly inside the bracket, or not finite
+        // (f_hi = f_lo, an overflow, a NaN from f), gives way to the midpoint.
         let mut s = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
         if !(s > lo && s < hi) {
             s = 0.5 * (lo + hi);
@@ -236,28 +237,38 @@ mod tests {
         }
     }
 
-    /// An off phase at t = 0 whose error starts `inside` (m) within the
-    /// face ẽx = −1/ρ and drifts in at ρ·ẽx' = ρ·0.1·sin θ = 9.8e-4 /s (the
-    /// robot stands still, P moves at (0, 0.1) m/s, θ = 1e-3): the outside
-    /// regime's re-entry function −g starts at ρ·inside and crosses its
-    /// threshold G_EPS = 1e-13 at (1e-13 − ρ·inside)/9.8e-4 s.
-    /// Returns the located event (time, index, level), the refined time and
-    /// the event function's value there, and that crossing time.
-    fn re_entry(inside: f64) -> ((f64, usize, f64), f64, f64, f64) {
-        let rho = 9.8;
+    /// What [`re_entry`] found.
+    struct ReEntry {
+        /// The located event: time, event function index, level.
+        found: (f64, usize, f64),
+        /// The Newton-refined time, and the event function's value there.
+        refined: (f64, f64),
+        /// Where the drift takes −g to G_EPS, by hand.
+        crossing: f64,
+    }
+
+    /// A step of the off law from t = 0 (the regime is set by hand: the
+    /// schedule itself is on then) whose error starts `inside` (m) within
+    /// the face ẽx = −1/ρ and drifts in at ρ·ẽx' = ρ·0.1·sin θ = 9.8e-4 /s
+    /// (the robot stands still, P moves at (0, 0.1) m/s, θ = 1e-3): the
+    /// outside regime's re-entry function −g starts at ρ·inside and crosses
+    /// its threshold G_EPS = 1e-13 at (1e-13 − ρ·inside)/9.8e-4 s.
+    fn re_entry(inside: f64) -> ReEntry {
         let theta = 1e-3_f64;
+        let (sin, cos) = theta.sin_cos();
+        let probe_problem = paper_with(Vec2::ZERO, theta);
+        let (rho, d) = (probe_problem.controller.rho, probe_problem.robot.d);
         // ẽ = R(θ)ᵀ(P − N) = (−(1/ρ − inside), 0) at t = 0, where P = 0.
         let e_in_body = Vec2::new(-(1.0 / rho - inside), 0.0);
-        let (sin, cos) = theta.sin_cos();
         let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
         let n = -world_from_body(e_in_body);
-        let m = n - 0.2 * Vec2::new(cos, sin);
+        let m = n - d * Vec2::new(cos, sin);
         let problem = paper_with(m, theta);
         let mut sim = Simulator::new(&problem);
         let regime = Regime::Outside {
             k: 0,
             on: false,
-            inv_width: 1.0 / 0.07,
+            inv_width: 1.0 / problem.schedule.width(0),
         };
         let opts = SimOptions::default();
         let y0 = [m.x, m.y, theta, 0.0, 0.0];
@@ -280,6 +291,8 @@ mod tests {
         let crossing = (1e-13 - v0) / rate;
         let probes = probe(&sim, &step, h, regime, Some(&y0));
         let found = find_event(&sim, &step, h, regime, &probes).expect("it re-enters");
+        // (For an event at the step start the integrator takes no step;
+        // refining one there is a zero-length step, unused below.)
         let (t_ev, s) = refine_event(
             &mut sim,
             &step,
@@ -290,7 +303,11 @@ mod tests {
             (found.1, found.2),
             &opts,
         );
-        (found, t_ev, value(&sim, t_ev, &s.y1), crossing)
+        ReEntry {
+            found,
+            refined: (t_ev, value(&sim, t_ev, &s.y1)),
+            crossing,
+        }
     }
 
     /// A step that starts between the boundary and the threshold (just
@@ -300,7 +317,11 @@ mod tests {
     /// where −g = 1e-13, 5.1e-11 s in.
     #[test]
     fn a_step_that_starts_within_the_threshold_finds_the_threshold() {
-        let ((t_found, index, level), t_ev, value, crossing) = re_entry(5e-14 / 9.8);
+        let ReEntry {
+            found: (t_found, index, level),
+            refined: (t_ev, value),
+            crossing,
+        } = re_entry(5e-14 / 9.8);
         assert_eq!((index, level), (0, 1e-13));
         assert!((crossing - 5.1e-11).abs() < 0.1e-11, "{crossing}");
         // The event function is ρ|ẽx| − 1 with |ẽx| ≈ 0.1 m, so it carries
@@ -319,9 +340,11 @@ mod tests {
     /// at its start.
     #[test]
     fn a_step_that_starts_past_the_threshold_fires_at_its_start() {
-        let ((t_found, index, level), _, _, crossing) = re_entry(2e-13 / 9.8);
+        let ReEntry {
+            found, crossing, ..
+        } = re_entry(2e-13 / 9.8);
         assert!(crossing < 0.0, "{crossing}");
-        assert_eq!((t_found, index, level), (0.0, 0, 1e-13));
+        assert_eq!(found, (0.0, 0, 1e-13));
     }
 
     /// `f`, with an exact zero moved just below it: the search must end by
