@@ -267,3 +267,52 @@ fn a_crossing_is_located_with_one_newton_correction() {
         assert_eq!(locating, 2 * 6, "{sets:?}: {st:?}");
     }
 }
+
+/// An event at the start of a step that changes nothing (the boundary's
+/// verdict is the regime already in force) is stepped past: the next step
+/// is taken without probing, or the same event would fire again at the
+/// same instant for ever. The soak's case 6612 (seed 2: the disc, clipped
+/// actuators, a disturbance, a random schedule with 3–6 s on phases) meets
+/// 20 such events before t = 13.5 s (counted with a temporary print); a
+/// loop that probes again stalls at t = 12.945 s.
+#[test]
+fn a_no_op_event_at_a_step_start_is_stepped_past() {
+    let sets = [
+        "k1=178.96482927768486",
+        "k2=661.5567693315875",
+        "rho=6.091472517209775",
+        "d=5.78155402653292",
+        "x0=3.0589176618256193",
+        "y0=-9.322871661951202",
+        "theta0=-7.857801147101691",
+        "t_end=13.5",
+        "sample_dt=0.017568129152555404",
+        "set=disc",
+        "controller=intermittent",
+        "period=8.626017474395415",
+        "schedule=random",
+        "schedule.width_min=3.1053539162889754",
+        "schedule.width_max=6.033014359735823",
+        "seed=366",
+        "reference=figure-eight",
+        "reference.half_width=3.1109693034184436",
+        "reference.height=0.9188200166496793",
+        "reference.rate=9.0145900754577",
+        "actuators.v_limit=1.9765808687116622",
+        "actuators.omega_limit=16.166315591949417",
+        "actuators.saturation=clip",
+        "actuators.v_gain=1.1538390433382772",
+        "actuators.omega_gain=1.4276059337679587",
+        "disturbance.vx=0.11888360900512773",
+        "disturbance.vy=0.23144112606522982",
+        "disturbance.omega=-0.34809918396630457",
+        "disturbance.vx_amp=0.2013606894891627",
+        "disturbance.vy_amp=0.4875903308239331",
+        "disturbance.frequency=4.803593216621973",
+    ];
+    let s = paper(&sets);
+    let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
+    let last = run.samples.last().unwrap();
+    assert!(s.options.t_end - last.t < s.options.sample_dt, "{}", last.t);
+    assert!(run.stats.events > 200, "{:?}", run.stats);
+}
