@@ -211,11 +211,15 @@ mod tests {
     use crate::sim::{Reference, Schedule};
     use glam::DVec2 as Vec2;
 
+    /// The paper's d and ρ.
+    const D: f64 = 0.2;
+    const RHO: f64 = 9.8;
+
     /// The paper's example (box set), its robot placed for [`re_entry`].
     fn paper_with(m: Vec2, theta: f64) -> Problem {
         Problem {
             robot: Robot {
-                d: 0.2,
+                d: D,
                 initial: Pose { m, theta },
                 width: None,
             },
@@ -224,7 +228,7 @@ mod tests {
                 kind: ControllerKind::Intermittent,
                 k1: 0.2,
                 k2: 1.0,
-                rho: 9.8,
+                rho: RHO,
                 set: SwitchingSet::Box,
             },
             schedule: Schedule::Periodic {
@@ -256,13 +260,11 @@ mod tests {
     fn re_entry(inside: f64) -> ReEntry {
         let theta = 1e-3_f64;
         let (sin, cos) = theta.sin_cos();
-        let probe_problem = paper_with(Vec2::ZERO, theta);
-        let (rho, d) = (probe_problem.controller.rho, probe_problem.robot.d);
         // ẽ = R(θ)ᵀ(P − N) = (−(1/ρ − inside), 0) at t = 0, where P = 0.
-        let e_in_body = Vec2::new(-(1.0 / rho - inside), 0.0);
+        let e_in_body = Vec2::new(-(1.0 / RHO - inside), 0.0);
         let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
         let n = -world_from_body(e_in_body);
-        let m = n - d * Vec2::new(cos, sin);
+        let m = n - D * Vec2::new(cos, sin);
         let problem = paper_with(m, theta);
         let mut sim = Simulator::new(&problem);
         let regime = Regime::Outside {
@@ -287,7 +289,7 @@ mod tests {
             sim.event_values(&sim.point(t, y, regime), regime).0[0]
         };
         let v0 = value(&sim, 0.0, &y0);
-        let rate = rho * 0.1 * theta.sin();
+        let rate = RHO * 0.1 * theta.sin();
         let crossing = (1e-13 - v0) / rate;
         let probes = probe(&sim, &step, h, regime, Some(&y0));
         let found = find_event(&sim, &step, h, regime, &probes).expect("it re-enters");
@@ -321,7 +323,7 @@ mod tests {
             found: (t_found, index, level),
             refined: (t_ev, value),
             crossing,
-        } = re_entry(5e-14 / 9.8);
+        } = re_entry(5e-14 / RHO);
         assert_eq!((index, level), (0, 1e-13));
         assert!((crossing - 5.1e-11).abs() < 0.1e-11, "{crossing}");
         // The event function is ρ|ẽx| − 1 with |ẽx| ≈ 0.1 m, so it carries
@@ -342,7 +344,7 @@ mod tests {
     fn a_step_that_starts_past_the_threshold_fires_at_its_start() {
         let ReEntry {
             found, crossing, ..
-        } = re_entry(2e-13 / 9.8);
+        } = re_entry(2e-13 / RHO);
         assert!(crossing < 0.0, "{crossing}");
         assert_eq!(found, (0.0, 0, 1e-13));
     }
