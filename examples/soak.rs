@@ -4,7 +4,12 @@
 //!
 //! ```text
 //! cargo run --release --example soak -- [CASES] [SEED]
+//! cargo run --release --example soak -- CASES SEED --case N
 //! ```
+//!
+//! With `--case N` it prints case N's `--set` arguments (one per line, as
+//! `simulate --set` and a test's list take them) and stops: the sets are
+//! drawn before anything is run, so case N is the same set in both modes.
 //!
 //! Values are drawn log-uniformly over wide ranges inside what validation
 //! accepts (gains 1e-3..1e3, |d| 1e-3..1e2, ρ 0.1..100, T 1e-3..10, …, and
@@ -176,6 +181,22 @@ fn main() {
     let cases: usize = args.next().and_then(|a| a.parse().ok()).unwrap_or(10_000);
     let seed: u64 = args.next().and_then(|a| a.parse().ok()).unwrap_or(1);
     let mut rng = Rng(seed);
+    if let Some(flag) = args.next() {
+        let only = (flag == "--case")
+            .then(|| args.next().and_then(|a| a.parse::<usize>().ok()))
+            .flatten();
+        let Some(only) = only.filter(|&n| n < cases) else {
+            eprintln!("soak: expected `--case N` with N < CASES ({cases}), got `{flag}`");
+            std::process::exit(2);
+        };
+        for _ in 0..only {
+            random_sets(&mut rng);
+        }
+        for set in random_sets(&mut rng) {
+            println!("{set}");
+        }
+        return;
+    }
     let (mut ran, mut refused, mut failed, mut broken) = (0, 0, 0, 0);
     let mut slowest: Vec<(Duration, u64, Vec<String>)> = Vec::new();
     let start = Instant::now();
