@@ -316,3 +316,67 @@ fn a_no_op_event_at_a_step_start_is_stepped_past() {
     assert!(s.options.t_end - last.t < s.options.sample_dt, "{}", last.t);
     assert!(run.stats.events > 200, "{:?}", run.stats);
 }
+
+/// The soak's case 6247 (seed 2: the disc, a drifting and turning
+/// disturbance, a 1.3 ms period with 0.93 ms on phases, far from the
+/// reference) enters Ωρ many times at a state just past the 1e-13
+/// threshold of the inside regime's event, which then fires at once at the
+/// next step's start and changes nothing. The step after that must still
+/// be probed: when it was not, the error left the disc unseen within it
+/// (a step in Ωρ is up to 9 ms long here) and the crossing was caught a
+/// step late, 28 times, up to g = 1.2e-2 off the circle, with the inside
+/// law applied outside Ωρ meanwhile. The rates are fast here (on phases
+/// with gains k/Δ ≈ 1075·k): at a crossing |g| is up to 343 ulps of t,
+/// t's own rounding times a rate of a few hundred per second, so every
+/// crossing lies within 1e-12 of the circle (worst 8.4e-13, past 32 s).
+#[test]
+fn a_no_op_at_a_step_start_leaves_the_next_step_probed() {
+    let sets = [
+        "k1=0.06477279103948201",
+        "k2=0.3160708487812595",
+        "rho=28.709446883557852",
+        "d=0.2684405904310804",
+        "x0=6.704231144875649",
+        "y0=-3.9857724706897457",
+        "theta0=-8.55808121286402",
+        "t_end=48.671785714837974",
+        "sample_dt=0.40705487228842013",
+        "set=disc",
+        "controller=intermittent",
+        "period=0.0013120881030027564",
+        "width=0.000930394565502009",
+        "reference=circle",
+        "reference.radius=6.330672285646257",
+        "reference.rate=0.44514024365465243",
+        "reference.center=[1.2952297407853628,3.4031110026147395]",
+        "disturbance.vx=-0.24540094451575312",
+        "disturbance.vy=-0.28478736756545997",
+        "disturbance.omega=-0.30240846396334886",
+        "disturbance.vx_amp=0.1797639484762275",
+        "disturbance.vy_amp=0.14924642373657615",
+        "disturbance.frequency=4.7685502604969185",
+    ];
+    let s = paper(&sets);
+    let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
+    let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
+    let mut crossings = 0;
+    for tr in &run.transitions {
+        let crossing = matches!(
+            (tr.from, tr.to),
+            (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+        );
+        if !crossing {
+            continue;
+        }
+        crossings += 1;
+        let g = set.g(rho, tr.e);
+        assert!(
+            g.abs() <= 1e-12,
+            "{:?} -> {:?} at t = {}: g = {g:e}",
+            tr.from,
+            tr.to,
+            tr.t
+        );
+    }
+    assert!(crossings > 3000, "only {crossings} crossings");
+}

@@ -98,25 +98,39 @@ pub(super) fn probe(
 }
 
 /// The earliest event in the step, if any (located to ~1e-13 s), and the index of the event function that fired.
+///
+/// An event function fires where it rises through 0, or through its
+/// threshold where it starts between the two. With `levels_from_start`
+/// (the step after an event at a step's start that changed nothing), a
+/// function that starts past its threshold fires only where it rises past
+/// its start value: the same event does not fire again at the same
+/// instant, and a crossing later in the step is still found.
 pub(super) fn find_event(
     sim: &Simulator<'_>,
     step: &Step,
     t1: f64,
     regime: Regime,
     probes: &Probes,
+    levels_from_start: bool,
 ) -> Option<(f64, usize, f64)> {
-    let (v0, _, _) = sim.event_values(&probes.points[0], regime);
+    let (v0, thr0, _) = sim.event_values(&probes.points[0], regime);
+    let mut floor = thr0;
+    if levels_from_start {
+        for (f, v) in floor.iter_mut().zip(v0) {
+            *f = f.max(v);
+        }
+    }
     let mut prev = v0;
     for j in 1..=PROBES {
-        let (vj, thr, n) = sim.event_values(&probes.points[j], regime);
+        let (vj, _, n) = sim.event_values(&probes.points[j], regime);
         let mut best: Option<(f64, usize, f64)> = None;
         let mut keep = |s: f64, i: usize, level: f64| match best {
             Some((b, _, _)) if b <= s => {}
             _ => best = Some((s, i, level)),
         };
         for i in 0..n {
-            if vj[i] > thr[i] {
-                let level = if prev[i] <= 0.0 { 0.0 } else { thr[i] };
+            if vj[i] > floor[i] {
+                let level = if prev[i] <= 0.0 { 0.0 } else { floor[i] };
                 let (lo, hi) = (probes.s[j - 1], probes.s[j]);
                 if prev[i] > level {
                     // Already past the level at the start of the sub-interval
@@ -292,7 +306,7 @@ mod tests {
         let rate = RHO * 0.1 * theta.sin();
         let crossing = (1e-13 - v0) / rate;
         let probes = probe(&sim, &step, h, regime, Some(&y0));
-        let found = find_event(&sim, &step, h, regime, &probes).expect("it re-enters");
+        let found = find_event(&sim, &step, h, regime, &probes, false).expect("it re-enters");
         // (For an event at the step start the integrator takes no step;
         // refining one there is a zero-length step, unused below.)
         let (t_ev, s) = refine_event(

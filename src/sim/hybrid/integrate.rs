@@ -30,8 +30,10 @@ pub(super) struct Integration<'a> {
     h: f64,
     /// The next step is the first of a piece (its start is a new point).
     fresh_piece: bool,
-    /// Skip event detection for one step (a no-op event at the step start).
-    suppress_events: bool,
+    /// In the next step, event functions that start past their thresholds
+    /// fire only above their start values (after an event at the step
+    /// start that changed nothing, so that it does not fire again there).
+    levels_from_start: bool,
     out: Output<'a>,
     metrics: Metrics,
     transitions: Vec<Transition>,
@@ -83,7 +85,7 @@ impl<'a> Integration<'a> {
             f0,
             h,
             fresh_piece: true,
-            suppress_events: false,
+            levels_from_start: false,
             out: Output::new(sink, opts.sample_count() as usize, opts.sample_dt),
             metrics,
             transitions: Vec::new(),
@@ -162,12 +164,15 @@ impl<'a> Integration<'a> {
 
             let start = self.fresh_piece.then_some(&self.y);
             let probes = probe(&self.sim, &step, t1, regime, start);
-            let event = if self.suppress_events {
-                None
-            } else {
-                find_event(&self.sim, &step, t1, regime, &probes)
-            };
-            self.suppress_events = false;
+            let event = find_event(
+                &self.sim,
+                &step,
+                t1,
+                regime,
+                &probes,
+                self.levels_from_start,
+            );
+            self.levels_from_start = false;
             if let Some((t_ev, index, level)) = event {
                 self.handle_event(&step, t_ev, index, level)?;
                 return Ok(false);
@@ -226,7 +231,7 @@ impl<'a> Integration<'a> {
             // A limit started or stopped biting: same regime, new pattern.
             self.sim.flip_sat(t_ev, &self.y, regime, index);
             if t_ev == t0 {
-                self.suppress_events = true;
+                self.levels_from_start = true;
             }
             return self.change_regime(regime, false);
         }
@@ -250,9 +255,11 @@ impl<'a> Integration<'a> {
             }
         };
         if next == regime && t_ev == t0 {
-            // Nothing changes and time did not advance: take the next step
-            // without probing, so that the loop progresses.
-            self.suppress_events = true;
+            // Nothing changes and time did not advance: in the next step the
+            // functions already past their thresholds fire only above their
+            // start values, so that the loop progresses and a crossing
+            // later in that step is still found.
+            self.levels_from_start = true;
         }
         self.change_regime(next, true)
     }
