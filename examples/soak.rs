@@ -1,6 +1,6 @@
 //! Soak test: many random parameter sets through validation and the
-//! simulator; none may panic or produce a non-finite sample, and each is
-//! timed. Not part of `cargo test`; run it in release:
+//! simulator; none may panic, produce a non-finite sample or (in continuous
+//! time) hand on a crossing of Ωρ's boundary off it, and each is timed. Not part of `cargo test`; run it in release:
 //!
 //! ```text
 //! cargo run --release --example soak -- [CASES] [SEED]
@@ -22,7 +22,7 @@
 use std::time::{Duration, Instant};
 
 use intertrack::scenario::{Scenario, PAPER_TOML};
-use intertrack::sim::{simulate_into, Sample, SampleSink};
+use intertrack::sim::{simulate_into, Mode, Sample, SampleSink, Transition};
 
 /// splitmix64: a small deterministic generator.
 struct Rng(u64);
@@ -159,6 +159,34 @@ fn random_sets(rng: &mut Rng) -> Vec<String> {
     sets
 }
 
+/// How far from the boundary (|g|) a crossing may lie: a located crossing
+/// lies within rounding of it, about 1e-13 at these rates (more where the
+/// error moves fast and t is large); a missed one is caught a step late, far
+/// off it.
+const OFF_BOUNDARY: f64 = 1e-9;
+
+/// The largest |g(ẽ)| at a crossing between inside and outside, in a
+/// continuous-time run (a digital run's modes change at its commands).
+fn worst_crossing(scenario: &Scenario, transitions: &[Transition]) -> f64 {
+    if scenario.problem.digital.is_some() {
+        return 0.0;
+    }
+    let (rho, set) = (
+        scenario.problem.controller.rho,
+        scenario.problem.controller.set,
+    );
+    transitions
+        .iter()
+        .filter(|tr| {
+            matches!(
+                (tr.from, tr.to),
+                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+            )
+        })
+        .map(|tr| set.g(rho, tr.e).abs())
+        .fold(0.0, f64::max)
+}
+
 /// Counts samples and the first non-finite one.
 #[derive(Default)]
 struct Finite {
@@ -210,7 +238,10 @@ fn main() {
             };
             let mut sink = Finite::default();
             match simulate_into(&scenario.problem, &scenario.options, &mut sink) {
-                Ok(run) => Ok((run.stats.accepted, sink)),
+                Ok(run) => {
+                    let off = worst_crossing(&scenario, &run.transitions);
+                    Ok((run.stats.accepted, sink, off))
+                }
                 Err(e) => Err(format!("failed: {e}")),
             }
         });
@@ -225,8 +256,15 @@ fn main() {
                 failed += 1;
                 println!("case {case}: {why}\n  --set {}", sets.join(" --set "));
             }
-            Ok(Ok((steps, sink))) => {
+            Ok(Ok((steps, sink, off))) => {
                 ran += 1;
+                if off > OFF_BOUNDARY {
+                    broken += 1;
+                    println!(
+                        "case {case}: a crossing {off:e} off the boundary (g) with --set {}",
+                        sets.join(" --set ")
+                    );
+                }
                 if let Some(t) = sink.bad {
                     broken += 1;
                     println!(
@@ -241,7 +279,7 @@ fn main() {
         }
     }
     println!(
-        "{cases} cases (seed {seed}) in {:.1} s: {ran} ran, {refused} refused by validation, {failed} failed in the integrator, {broken} panicked or non-finite",
+        "{cases} cases (seed {seed}) in {:.1} s: {ran} ran, {refused} refused by validation, {failed} failed in the integrator, {broken} panicked, non-finite or off the boundary",
         start.elapsed().as_secs_f64()
     );
     for (took, steps, sets) in &slowest {
