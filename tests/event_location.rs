@@ -380,3 +380,71 @@ fn a_no_op_at_a_step_start_leaves_the_next_step_probed() {
     }
     assert!(crossings > 3000, "only {crossings} crossings");
 }
+
+/// A root inside a probe interval cuts the step there, and a crossing of
+/// another event function before that root, in and back out between the
+/// two probes, must still be found. The soak's case 2610 (seed 1: the disc,
+/// d = 10.4 m with ω up to 43 rad/s, so N moves at up to 450 m/s, clipped
+/// inputs and a disturbance) takes a 5.1 ms step over a whole on phase.
+/// Its first two probes (0 and 1.3 ms in) see the error outside Ωρ, but
+/// under the on law it dips inside from 56 µs. A limit's event 82 µs in cut
+/// the step there, with the error inside (g = −2.2e-2), and the entry was
+/// handed on at the next step's start, off the circle. Now the event
+/// functions are checked at the cut and the earlier root is the event: the
+/// entry is at 56 µs, and both crossings of the run lie on the circle
+/// (worst |g| 3.6e-14).
+#[test]
+fn a_crossing_before_another_event_in_the_same_probe_interval_is_found() {
+    let sets = [
+        "k1=0.0077291171242525976",
+        "k2=9.875444813699705",
+        "rho=7.979692977678565",
+        "d=10.406179875686128",
+        "x0=8.623576427848135",
+        "y0=0.17859810336942417",
+        "theta0=-5.174402380229129",
+        "t_end=8.101670325225887",
+        "sample_dt=0.1263305271073717",
+        "set=disc",
+        "controller=intermittent",
+        "period=0.012284194201503206",
+        "width=0.00514828291153846",
+        "reference=line",
+        "reference.velocity=[-1.0447592983380094,0.9353086504470691]",
+        "actuators.v_limit=0.09660924251060392",
+        "actuators.omega_limit=43.31483070025488",
+        "actuators.saturation=clip",
+        "actuators.v_gain=1.0273302308035577",
+        "actuators.omega_gain=1.0476072483314374",
+        "disturbance.vx=0.18919541625108527",
+        "disturbance.vy=-0.23567317182702074",
+        "disturbance.omega=0.7219210067474875",
+        "disturbance.vx_amp=0.4550370071195643",
+        "disturbance.vy_amp=0.42174841909311594",
+        "disturbance.frequency=0.011694684250331572",
+    ];
+    let s = paper(&sets);
+    let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
+    let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
+    let crossings: Vec<_> = run
+        .transitions
+        .iter()
+        .filter(|tr| {
+            matches!(
+                (tr.from, tr.to),
+                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+            )
+        })
+        .collect();
+    assert_eq!(crossings.len(), 2, "{crossings:?}");
+    for tr in crossings {
+        let g = set.g(rho, tr.e);
+        assert!(
+            g.abs() <= 1e-12,
+            "{:?} -> {:?} at t = {}: g = {g:e}",
+            tr.from,
+            tr.to,
+            tr.t
+        );
+    }
+}

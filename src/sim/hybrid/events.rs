@@ -128,31 +128,45 @@ pub(super) fn find_event(
             Some((b, _, _)) if b <= s => {}
             _ => best = Some((s, i, level)),
         };
+        let values_at = |s: f64| {
+            let ys = step.dense(s);
+            sim.event_values(&sim.point(step.t0 + s * step.h, &ys, regime), regime)
+                .0
+        };
+        let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
+        let locate = |i: usize, level: f64, lo: f64, hi: f64| {
+            illinois(|s| values_at(s)[i] - level, lo, hi, s_tol)
+        };
+        let lo = probes.s[j - 1];
         for i in 0..n {
             if vj[i] > floor[i] {
                 let level = if prev[i] <= 0.0 { 0.0 } else { floor[i] };
-                let (lo, hi) = (probes.s[j - 1], probes.s[j]);
                 if prev[i] > level {
                     // Already past the level at the start of the sub-interval
                     // (only possible at s = 0): the event is immediate.
                     keep(lo, i, level);
                     continue;
                 }
-                let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
-                let root = illinois(
-                    |s| {
-                        let ys = step.dense(s);
-                        let p = sim.point(step.t0 + s * step.h, &ys, regime);
-                        sim.event_values(&p, regime).0[i] - level
-                    },
-                    lo,
-                    hi,
-                    s_tol,
-                );
-                keep(root, i, level);
+                keep(locate(i, level, lo, probes.s[j]), i, level);
             }
         }
-        if let Some((s, i, level)) = best {
+        if let Some((mut s, mut i, mut level)) = best {
+            // A root inside the sub-interval cuts the step there. A function
+            // that crossed its level before that root and came back before
+            // the next probe is past its level at the cut: its earlier root
+            // is the event (else the crossing would be handed on a step late).
+            while s > lo {
+                let vs = values_at(s);
+                let Some(k) = (0..n).find(|&k| k != i && vs[k] > floor[k]) else {
+                    break;
+                };
+                let level_k = if prev[k] <= 0.0 { 0.0 } else { floor[k] };
+                let root = locate(k, level_k, lo, s);
+                if root >= s {
+                    break;
+                }
+                (s, i, level) = (root, k, level_k);
+            }
             let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };
             return Some((t_ev.min(t1), i, level));
         }
