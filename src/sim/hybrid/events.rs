@@ -121,56 +121,48 @@ pub(super) fn find_event(
         }
     }
     let mut prev = v0;
+    let values_at = |s: f64| {
+        let ys = step.dense(s);
+        sim.event_values(&sim.point(step.t0 + s * step.h, &ys, regime), regime)
+            .0
+    };
+    let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
     for j in 1..=PROBES {
         let (vj, _, n) = sim.event_values(&probes.points[j], regime);
-        let mut best: Option<(f64, usize, f64)> = None;
-        let mut keep = |s: f64, i: usize, level: f64| match best {
-            Some((b, _, _)) if b <= s => {}
-            _ => best = Some((s, i, level)),
-        };
-        let values_at = |s: f64| {
-            let ys = step.dense(s);
-            sim.event_values(&sim.point(step.t0 + s * step.h, &ys, regime), regime)
-                .0
-        };
-        let s_tol = (1e-13 / step.h).max(4.0 * f64::EPSILON);
-        let locate = |i: usize, level: f64, lo: f64, hi: f64| {
-            illinois(|s| values_at(s)[i] - level, lo, hi, s_tol)
-        };
         let lo = probes.s[j - 1];
-        for i in 0..n {
-            if vj[i] > floor[i] {
-                let level = if prev[i] <= 0.0 { 0.0 } else { floor[i] };
-                if prev[i] > level {
-                    // Already past the level at the start of the sub-interval
-                    // (only possible at s = 0): the event is immediate.
-                    keep(lo, i, level);
-                    continue;
-                }
-                keep(locate(i, level, lo, probes.s[j]), i, level);
-            }
+        // A function at or below 0 at `lo` fires where it rises through 0,
+        // one between 0 and its floor where it rises through the floor (the
+        // floor is at least 0).
+        let level = |i: usize| if prev[i] <= 0.0 { 0.0 } else { floor[i] };
+        let locate = |i: usize, hi: f64| illinois(|s| values_at(s)[i] - level(i), lo, hi, s_tol);
+        let past = |v: &[f64], i: usize| v[i] > floor[i];
+        // Already past its level at the start of the sub-interval (only
+        // possible at s = 0) and still past at the probe: the event is
+        // immediate.
+        if let Some(i) = (0..n).find(|&i| past(&vj, i) && past(&prev, i)) {
+            return Some((step.t0 + lo * step.h, i, level(i)));
         }
-        if let Some((mut s, mut i, mut level)) = best {
-            // A root inside the sub-interval cuts the step there. A function
-            // that crossed its level before that root and came back before
-            // the next probe is past its level at the cut: its earlier root
-            // is the event (else the crossing would be handed on a step late).
-            while s > lo {
-                let vs = values_at(s);
-                let Some(k) = (0..n).find(|&k| k != i && vs[k] > floor[k]) else {
-                    break;
-                };
-                let level_k = if prev[k] <= 0.0 { 0.0 } else { floor[k] };
-                let root = locate(k, level_k, lo, s);
-                if root >= s {
-                    break;
-                }
-                (s, i, level) = (root, k, level_k);
+        let Some(mut i) = (0..n).find(|&i| past(&vj, i)) else {
+            prev = vj;
+            continue;
+        };
+        let mut s = locate(i, probes.s[j]);
+        // The root cuts the step there. Any other function past its level at
+        // the cut crossed it before (and may have come back by the probe):
+        // its earlier root is the event, until none is past at the cut.
+        while s > lo {
+            let vs = values_at(s);
+            let Some(k) = (0..n).find(|&k| k != i && past(&vs, k) && !past(&prev, k)) else {
+                break;
+            };
+            let root = locate(k, s);
+            if root >= s {
+                break;
             }
-            let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };
-            return Some((t_ev.min(t1), i, level));
+            (s, i) = (root, k);
         }
-        prev = vj;
+        let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };
+        return Some((t_ev.min(t1), i, level(i)));
     }
     None
 }
