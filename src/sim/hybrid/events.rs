@@ -136,11 +136,11 @@ pub(super) fn find_event(
         let level = |i: usize| if prev[i] <= 0.0 { 0.0 } else { floor[i] };
         let locate = |i: usize, hi: f64| illinois(|s| values_at(s)[i] - level(i), lo, hi, s_tol);
         let past = |v: &[f64], i: usize| v[i] > floor[i];
-        // Already past its level at the start of the sub-interval (only
-        // possible at s = 0) and still past at the probe: the event is
-        // immediate.
+        // Already past its level at the step's start (in a later
+        // sub-interval it would have fired in the one before) and still past
+        // at the probe: the event is immediate.
         if let Some(i) = (0..n).find(|&i| past(&vj, i) && past(&prev, i)) {
-            return Some((step.t0 + lo * step.h, i, level(i)));
+            return Some((step.t0, i, level(i)));
         }
         let Some(mut i) = (0..n).find(|&i| past(&vj, i)) else {
             prev = vj;
