@@ -2,10 +2,36 @@
 //! and what the probes of a step see between crossings.
 
 use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode};
+use intertrack::sim::{simulate, Mode, Run, Transition};
 
 fn paper(sets: &[&str]) -> Scenario {
     Scenario::shipped("paper", sets).unwrap()
+}
+
+/// Whether a transition crosses the boundary of Ωρ (inside ↔ outside).
+fn crosses(tr: &Transition) -> bool {
+    matches!(
+        (tr.from, tr.to),
+        (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+    )
+}
+
+/// Asserts that every crossing of `run` lies within `tol` of the boundary
+/// (|g(ẽ)| ≤ tol) and returns how many there are.
+fn crossings_within(s: &Scenario, run: &Run, tol: f64) -> usize {
+    let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
+    let crossings: Vec<_> = run.transitions.iter().filter(|tr| crosses(tr)).collect();
+    for tr in &crossings {
+        let g = set.g(rho, tr.e);
+        assert!(
+            g.abs() <= tol,
+            "{:?} -> {:?} at t = {}: g = {g:e}",
+            tr.from,
+            tr.to,
+            tr.t
+        );
+    }
+    crossings.len()
 }
 
 /// Runs that cross the boundary of Ωρ (box and disc) several times.
@@ -28,14 +54,7 @@ fn each_crossing_lies_on_the_boundary_to_rounding() {
         let s = paper(sets);
         let run = simulate(&s.problem, &s.options).unwrap();
         let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
-        for tr in &run.transitions {
-            let crossing = matches!(
-                (tr.from, tr.to),
-                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
-            );
-            if !crossing {
-                continue;
-            }
+        for tr in run.transitions.iter().filter(|tr| crosses(tr)) {
             crossings += 1;
             let g = set.g(rho, tr.e);
             let off = g.abs().min((g - 1e-13).abs());
@@ -358,26 +377,7 @@ fn a_no_op_at_a_step_start_leaves_the_next_step_probed() {
     ];
     let s = paper(&sets);
     let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
-    let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
-    let mut crossings = 0;
-    for tr in &run.transitions {
-        let crossing = matches!(
-            (tr.from, tr.to),
-            (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
-        );
-        if !crossing {
-            continue;
-        }
-        crossings += 1;
-        let g = set.g(rho, tr.e);
-        assert!(
-            g.abs() <= 1e-12,
-            "{:?} -> {:?} at t = {}: g = {g:e}",
-            tr.from,
-            tr.to,
-            tr.t
-        );
-    }
+    let crossings = crossings_within(&s, &run, 1e-12);
     assert!(crossings > 3000, "only {crossings} crossings");
 }
 
@@ -425,26 +425,5 @@ fn a_crossing_before_another_event_in_the_same_probe_interval_is_found() {
     ];
     let s = paper(&sets);
     let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
-    let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
-    let crossings: Vec<_> = run
-        .transitions
-        .iter()
-        .filter(|tr| {
-            matches!(
-                (tr.from, tr.to),
-                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
-            )
-        })
-        .collect();
-    assert_eq!(crossings.len(), 2, "{crossings:?}");
-    for tr in crossings {
-        let g = set.g(rho, tr.e);
-        assert!(
-            g.abs() <= 1e-12,
-            "{:?} -> {:?} at t = {}: g = {g:e}",
-            tr.from,
-            tr.to,
-            tr.t
-        );
-    }
+    assert_eq!(crossings_within(&s, &run, 1e-12), 2);
 }
