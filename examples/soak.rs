@@ -1,6 +1,7 @@
 //! Soak test: many random parameter sets through validation and the
 //! simulator; none may panic, produce a non-finite sample or (in continuous
-//! time) hand on a crossing of Ωρ's boundary off it, and each is timed. Not part of `cargo test`; run it in release:
+//! time) hand on a crossing of Ωρ's boundary off it, and each is timed.
+//! Not part of `cargo test`; run it in release:
 //!
 //! ```text
 //! cargo run --release --example soak -- [CASES] [SEED]
@@ -8,8 +9,8 @@
 //! ```
 //!
 //! With `--case N` it prints case N's `--set` arguments (one per line, as
-//! `simulate --set` and a test's list take them) and stops: the sets are
-//! drawn before anything is run, so case N is the same set in both modes.
+//! `simulate --set` and a test's list take them) and stops: the runs do not
+//! draw from the generator, so case N is the same set in both modes.
 //!
 //! Values are drawn log-uniformly over wide ranges inside what validation
 //! accepts (gains 1e-3..1e3, |d| 1e-3..1e2, ρ 0.1..100, T 1e-3..10, …, and

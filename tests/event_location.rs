@@ -345,9 +345,10 @@ fn a_no_op_event_at_a_step_start_is_stepped_past() {
 /// (a step in Ωρ is up to 9 ms long here) and the crossing was caught a
 /// step late, 28 times, up to g = 1.2e-2 off the circle, with the inside
 /// law applied outside Ωρ meanwhile. The rates are fast here (on phases
-/// with gains k/Δ ≈ 1075·k): at a crossing |g| is up to 343 ulps of t,
-/// t's own rounding times a rate of a few hundred per second, so every
-/// crossing lies within 1e-12 of the circle (worst 8.4e-13, past 32 s).
+/// with gains k/Δ ≈ 1075·k): at a crossing |g| is t's own rounding times
+/// a rate of up to a few hundred per second (up to 343 ulps of t before
+/// 10 s, 119 past 30 s), so every crossing lies within 1e-12 of the circle
+/// (worst 8.4e-13, past 32 s).
 #[test]
 fn a_no_op_at_a_step_start_leaves_the_next_step_probed() {
     let sets = [

@@ -97,25 +97,27 @@ pub(super) fn probe(
     }
 }
 
-/// The earliest event in the step, if any (located to ~1e-13 s), and the index of the event function that fired.
+/// The earliest event in the step, if any (located to ~1e-13 s), the index
+/// of the event function that fired and the level of its root.
 ///
-/// An event function fires where it rises through 0, or through its
-/// threshold where it starts between the two. With `levels_from_start`
-/// (the step after an event at a step's start that changed nothing), a
-/// function that starts past its threshold fires only where it rises past
-/// its start value: the same event does not fire again at the same
-/// instant, and a crossing later in the step is still found.
+/// An event function fires where it rises past its floor (its threshold):
+/// its root is where it rises through 0, or through the floor where it
+/// starts between the two. With `floors_from_start` (the step after an
+/// event at a step's start that changed nothing), a function that starts
+/// past its threshold has its start value as its floor: the same event does
+/// not fire again at the same instant, and a crossing later in the step is
+/// still found.
 pub(super) fn find_event(
     sim: &Simulator<'_>,
     step: &Step,
     t1: f64,
     regime: Regime,
     probes: &Probes,
-    levels_from_start: bool,
+    floors_from_start: bool,
 ) -> Option<(f64, usize, f64)> {
     let (v0, thr0, _) = sim.event_values(&probes.points[0], regime);
     let mut floor = thr0;
-    if levels_from_start {
+    if floors_from_start {
         for (f, v) in floor.iter_mut().zip(v0) {
             *f = f.max(v);
         }
@@ -136,7 +138,7 @@ pub(super) fn find_event(
         let level = |i: usize| if prev[i] <= 0.0 { 0.0 } else { floor[i] };
         let locate = |i: usize, hi: f64| illinois(|s| values_at(s)[i] - level(i), lo, hi, s_tol);
         let past = |v: &[f64], i: usize| v[i] > floor[i];
-        // Already past its level at the step's start (in a later
+        // Already past its floor at the step's start (in a later
         // sub-interval it would have fired in the one before) and still past
         // at the probe: the event is immediate.
         if let Some(i) = (0..n).find(|&i| past(&vj, i) && past(&prev, i)) {
@@ -147,18 +149,20 @@ pub(super) fn find_event(
             continue;
         };
         let mut s = locate(i, probes.s[j]);
-        // The root cuts the step there. Any other function past its level at
-        // the cut crossed it before (and may have come back by the probe):
-        // its earlier root is the event, until none is past at the cut.
+        // The root cuts the step there. Any other function past its floor at
+        // the cut (and not at `lo`) crossed before it, and may have come back
+        // by the probe: the earliest such root is the event, until no other
+        // function is past at the cut.
         while s > lo {
             let vs = values_at(s);
-            let Some(k) = (0..n).find(|&k| k != i && past(&vs, k) && !past(&prev, k)) else {
+            let earlier = (0..n)
+                .filter(|&k| k != i && past(&vs, k) && !past(&prev, k))
+                .map(|k| (locate(k, s), k))
+                .filter(|&(root, _)| root < s)
+                .min_by(|a, b| a.0.total_cmp(&b.0));
+            let Some((root, k)) = earlier else {
                 break;
             };
-            let root = locate(k, s);
-            if root >= s {
-                break;
-            }
             (s, i) = (root, k);
         }
         let t_ev = if s >= 1.0 { t1 } else { step.t0 + s * step.h };

@@ -31,9 +31,10 @@ pub(super) struct Integration<'a> {
     /// The next step is the first of a piece (its start is a new point).
     fresh_piece: bool,
     /// In the next step, event functions that start past their thresholds
-    /// fire only above their start values (after an event at the step
-    /// start that changed nothing, so that it does not fire again there).
-    levels_from_start: bool,
+    /// fire only above their start values: set after an event at the step's
+    /// start that changed nothing, or that flipped a limit's pattern there,
+    /// so that it does not fire again at that instant.
+    floors_from_start: bool,
     out: Output<'a>,
     metrics: Metrics,
     transitions: Vec<Transition>,
@@ -85,7 +86,7 @@ impl<'a> Integration<'a> {
             f0,
             h,
             fresh_piece: true,
-            levels_from_start: false,
+            floors_from_start: false,
             out: Output::new(sink, opts.sample_count() as usize, opts.sample_dt),
             metrics,
             transitions: Vec::new(),
@@ -170,9 +171,9 @@ impl<'a> Integration<'a> {
                 t1,
                 regime,
                 &probes,
-                self.levels_from_start,
+                self.floors_from_start,
             );
-            self.levels_from_start = false;
+            self.floors_from_start = false;
             if let Some((t_ev, index, level)) = event {
                 self.handle_event(&step, t_ev, index, level)?;
                 return Ok(false);
@@ -231,7 +232,7 @@ impl<'a> Integration<'a> {
             // A limit started or stopped biting: same regime, new pattern.
             self.sim.flip_sat(t_ev, &self.y, regime, index);
             if t_ev == t0 {
-                self.levels_from_start = true;
+                self.floors_from_start = true;
             }
             return self.change_regime(regime, false);
         }
@@ -259,7 +260,7 @@ impl<'a> Integration<'a> {
             // functions already past their thresholds fire only above their
             // start values, so that the loop progresses and a crossing
             // later in that step is still found.
-            self.levels_from_start = true;
+            self.floors_from_start = true;
         }
         self.change_regime(next, true)
     }
