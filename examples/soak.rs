@@ -23,7 +23,7 @@
 use std::time::{Duration, Instant};
 
 use intertrack::scenario::{Scenario, PAPER_TOML};
-use intertrack::sim::{simulate_into, Mode, Sample, SampleSink, Transition};
+use intertrack::sim::{simulate_into, Sample, SampleSink, Transition};
 
 /// splitmix64: a small deterministic generator.
 struct Rng(u64);
@@ -178,12 +178,7 @@ fn worst_crossing(scenario: &Scenario, transitions: &[Transition]) -> f64 {
     );
     transitions
         .iter()
-        .filter(|tr| {
-            matches!(
-                (tr.from, tr.to),
-                (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
-            )
-        })
+        .filter(|tr| tr.crosses_boundary())
         .map(|tr| set.g(rho, tr.e).abs())
         .fold(0.0, f64::max)
 }

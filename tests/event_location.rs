@@ -2,25 +2,21 @@
 //! and what the probes of a step see between crossings.
 
 use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode, Run, Transition};
+use intertrack::sim::{simulate, Mode, Run};
 
 fn paper(sets: &[&str]) -> Scenario {
     Scenario::shipped("paper", sets).unwrap()
-}
-
-/// Whether a transition crosses the boundary of Ωρ (inside ↔ outside).
-fn crosses(tr: &Transition) -> bool {
-    matches!(
-        (tr.from, tr.to),
-        (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
-    )
 }
 
 /// Asserts that every crossing of `run` lies within `tol` of the boundary
 /// (|g(ẽ)| ≤ tol) and returns how many there are.
 fn crossings_within(s: &Scenario, run: &Run, tol: f64) -> usize {
     let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
-    let crossings: Vec<_> = run.transitions.iter().filter(|tr| crosses(tr)).collect();
+    let crossings: Vec<_> = run
+        .transitions
+        .iter()
+        .filter(|tr| tr.crosses_boundary())
+        .collect();
     for tr in &crossings {
         let g = set.g(rho, tr.e);
         assert!(
@@ -54,7 +50,7 @@ fn each_crossing_lies_on_the_boundary_to_rounding() {
         let s = paper(sets);
         let run = simulate(&s.problem, &s.options).unwrap();
         let (rho, set) = (s.problem.controller.rho, s.problem.controller.set);
-        for tr in run.transitions.iter().filter(|tr| crosses(tr)) {
+        for tr in run.transitions.iter().filter(|tr| tr.crosses_boundary()) {
             crossings += 1;
             let g = set.g(rho, tr.e);
             let off = g.abs().min((g - 1e-13).abs());

@@ -109,6 +109,28 @@ pub struct Transition {
     pub e: Vec2,
 }
 
+impl Transition {
+    /// Whether the error crosses the boundary of Ωρ here: from inside to
+    /// the intermittent law outside, or back (not an on/off switch, and not
+    /// into or out of sliding on the boundary).
+    ///
+    /// ```
+    /// use glam::DVec2;
+    /// use intertrack::sim::{Mode, Transition};
+    ///
+    /// let at = |from, to| Transition { t: 1.0, from, to, e: DVec2::ZERO };
+    /// assert!(at(Mode::Off, Mode::Inside).crosses_boundary());
+    /// assert!(!at(Mode::On, Mode::Off).crosses_boundary());
+    /// assert!(!at(Mode::Inside, Mode::Sliding).crosses_boundary());
+    /// ```
+    pub fn crosses_boundary(&self) -> bool {
+        matches!(
+            (self.from, self.to),
+            (Mode::Inside, Mode::On | Mode::Off) | (Mode::On | Mode::Off, Mode::Inside)
+        )
+    }
+}
+
 /// V((k+1)T)/V(kT) for a period k spent wholly outside the switching set.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeriodContraction {
