@@ -275,3 +275,27 @@ fn a_zero_horizon_has_one_sample_and_defined_fractions() {
     assert_eq!(run.metrics.saturated_fraction, 0.0);
     assert_eq!(run.stats.accepted, 0);
 }
+
+/// A run whose steps stop advancing time is stopped as stalled once a tenth
+/// of its step budget (at least 10 000 steps) has gone by, not ground
+/// through to the budget. Steps of 1e-14 s, forced here by `h_max` (the
+/// scenario's validation refuses such a budget), are below the guard's
+/// 1e-13 s a step.
+#[test]
+fn a_run_that_stops_advancing_is_stopped_after_a_tenth_of_its_budget() {
+    for (max_steps, every) in [(200_000, 20_000), (50_000, 10_000)] {
+        let mut s = paper(&["theta0=2"]);
+        s.options.h_max = 1e-14;
+        s.options.max_steps = max_steps;
+        match simulate(&s.problem, &s.options) {
+            Err(SimError::Stalled { t, steps, span, .. }) => {
+                assert_eq!(steps, every, "max_steps = {max_steps}");
+                // Every step was 1e-14 s long, from t = 0.
+                let expected = every as f64 * 1e-14;
+                assert!((t - expected).abs() < 1e-3 * expected, "t = {t}");
+                assert!((span - expected).abs() < 1e-3 * expected, "{span}");
+            }
+            other => panic!("max_steps = {max_steps}: {other:?}"),
+        }
+    }
+}
