@@ -1,7 +1,7 @@
 //! Event location: probing a step for sign changes, Illinois root finding
 //! on the dense output, and Newton refinement on recomputed steps.
 
-use super::regime::{Point, Regime, Simulator, PROBES};
+use super::regime::{Point, Regime, Simulator, FACE_TOL, PROBES};
 use super::SimOptions;
 use crate::sim::model::Input;
 use crate::sim::solver::{dopri5_step, State, Step};
@@ -106,7 +106,11 @@ pub(super) fn probe(
 /// event at a step's start that changed nothing), a function that starts
 /// past its threshold has its start value as its floor: the same event does
 /// not fire again at the same instant, and a crossing later in the step is
-/// still found.
+/// still found. With `hold_outside` (the outside regime, after the error
+/// entered the box at a corner whose other face both laws cross outwards,
+/// see [`Simulator::decide_on_boundary`]), the region function −g has floor
+/// [`FACE_TOL`]: the error re-enters only where it is that deep, out of the
+/// reach of the corner rule, and not again at every rise of −g.
 pub(super) fn find_event(
     sim: &Simulator<'_>,
     step: &Step,
@@ -114,6 +118,7 @@ pub(super) fn find_event(
     regime: Regime,
     probes: &Probes,
     floors_from_start: bool,
+    hold_outside: bool,
 ) -> Option<(f64, usize, f64)> {
     let (v0, thr0, _) = sim.event_values(&probes.points[0], regime);
     let mut floor = thr0;
@@ -121,6 +126,9 @@ pub(super) fn find_event(
         for (f, v) in floor.iter_mut().zip(v0) {
             *f = f.max(v);
         }
+    }
+    if hold_outside {
+        floor[0] = floor[0].max(FACE_TOL);
     }
     let mut prev = v0;
     let values_at = |s: f64| {
@@ -316,7 +324,8 @@ mod tests {
         let rate = RHO * 0.1 * theta.sin();
         let crossing = (1e-13 - v0) / rate;
         let probes = probe(&sim, &step, h, regime, Some(&y0));
-        let found = find_event(&sim, &step, h, regime, &probes, false).expect("it re-enters");
+        let found =
+            find_event(&sim, &step, h, regime, &probes, false, false).expect("it re-enters");
         // (For an event at the step start the integrator takes no step;
         // refining one there is a zero-length step, unused below.)
         let (t_ev, s) = refine_event(

@@ -35,6 +35,12 @@ pub(super) struct Integration<'a> {
     /// start that changed nothing, or that flipped a limit's pattern there,
     /// so that it does not fire again at that instant.
     floors_from_start: bool,
+    /// The error entered the box, but a face within
+    /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face) is
+    /// crossed outwards by both laws, so the regime stayed outside: until
+    /// the regime changes or a probe sees the error outside the box again,
+    /// it re-enters only `FACE_TOL` deep (see [`find_event`]).
+    hold_outside: bool,
     out: Output<'a>,
     metrics: Metrics,
     transitions: Vec<Transition>,
@@ -87,6 +93,7 @@ impl<'a> Integration<'a> {
             h,
             fresh_piece: true,
             floors_from_start: false,
+            hold_outside: false,
             out: Output::new(sink, opts.sample_count() as usize, opts.sample_dt),
             metrics,
             transitions: Vec::new(),
@@ -101,7 +108,13 @@ impl<'a> Integration<'a> {
 
     pub(super) fn run(mut self) -> Result<Run, SimError> {
         let n = self.opts.sample_count();
-        let t_stop = self.opts.t_end.max((n - 1) as f64 * self.opts.sample_dt);
+        self.advance_to(self.opts.t_end.max((n - 1) as f64 * self.opts.sample_dt))?;
+        Ok(self.finish())
+    }
+
+    /// Integrates to `t_stop`, piece by piece, taking the switching instants
+    /// on the way.
+    fn advance_to(&mut self, t_stop: f64) -> Result<(), SimError> {
         while self.t < t_stop {
             let breakpoint = self.sim.breakpoint(self.regime);
             let piece_end = breakpoint.min(t_stop);
@@ -111,7 +124,7 @@ impl<'a> Integration<'a> {
                 self.switching_instant()?;
             }
         }
-        Ok(self.finish())
+        Ok(())
     }
 
     /// Integrates towards `piece_end`. Returns true when it got there, false
@@ -172,11 +185,16 @@ impl<'a> Integration<'a> {
                 regime,
                 &probes,
                 self.floors_from_start,
+                self.hold_outside,
             );
             self.floors_from_start = false;
             if let Some((t_ev, index, level)) = event {
                 self.handle_event(&step, t_ev, index, level)?;
                 return Ok(false);
+            }
+            if self.hold_outside {
+                let sim = &self.sim;
+                self.hold_outside = probes.points.iter().all(|p| sim.g(p.kin.e) <= 0.0);
             }
 
             self.account(&step, t1, &probes);
@@ -255,6 +273,12 @@ impl<'a> Integration<'a> {
                 }
             }
         };
+        if next == regime && self.sim.held_outside {
+            // Entered at a corner whose other face is crossed outwards: −g
+            // would fire again at its every rise, 1e-14 s apart, for as long
+            // as the error stays within FACE_TOL of that face.
+            self.hold_outside = true;
+        }
         if next == regime && t_ev == t0 {
             // Nothing changes and time did not advance: in the next step the
             // functions already past their thresholds fire only above their
@@ -329,6 +353,9 @@ impl<'a> Integration<'a> {
     pub(super) fn change_regime(&mut self, next: Regime, refresh: bool) -> Result<(), SimError> {
         let t = self.t;
         let (from, to) = (self.regime.mode(), next.mode());
+        if next != self.regime {
+            self.hold_outside = false;
+        }
         if let Regime::Sliding { face, .. } = next {
             self.sim.project_onto_face(t, &mut self.y, face);
         }
@@ -611,5 +638,157 @@ mod tests {
             widths: vec![5e-10, 9e-10, 3e-10],
         };
         assert!(close(window(&list), 1e-13));
+    }
+}
+
+/// The corner rule's hold, on a state placed by hand: the first step and
+/// the regime of such a state are not reachable from `simulate`'s start.
+#[cfg(test)]
+mod corner_tests {
+    use super::*;
+    use crate::sim::model::{Controller, ControllerKind, Pose, Robot, SwitchingSet};
+    use crate::sim::{NoSamples, Reference};
+
+    const RHO: f64 = 9.8;
+    const D: f64 = 0.2;
+
+    /// The paper's gains and schedule on the box, tracking `reference`.
+    fn box_problem(reference: Reference) -> Problem {
+        Problem {
+            robot: Robot {
+                d: D,
+                initial: Pose {
+                    m: Vec2::new(-0.1, 0.0),
+                    theta: 0.0,
+                },
+                width: None,
+            },
+            reference,
+            controller: Controller {
+                kind: ControllerKind::Intermittent,
+                k1: 0.2,
+                k2: 1.0,
+                rho: RHO,
+                set: SwitchingSet::Box,
+            },
+            schedule: Schedule::Periodic {
+                period: 0.1,
+                width: 0.07,
+            },
+            actuators: None,
+            disturbance: None,
+            digital: None,
+        }
+    }
+
+    /// A line at 1 mm/s along x.
+    fn slow_line() -> Reference {
+        Reference::Line {
+            start: Vec2::ZERO,
+            velocity: Vec2::new(1e-3, 0.0),
+        }
+    }
+
+    /// An integration started at t0 = 0.08 s, in the off phase of period 0
+    /// (the robot stands still, so the error moves with the reference
+    /// alone), with the error just outside the face ẽx = −1/ρ (ρ|ẽx| =
+    /// 1 + 1e-12) and 5e-10 inside the face ẽy = +1/ρ, within FACE_TOL of
+    /// it. The robot is turned `tilt` from P's velocity, so that the error
+    /// moves in through the first face at about |Ṗ| and out through the
+    /// second at |Ṗ|·sin(tilt): it enters the box at its corner, and −g
+    /// keeps rising for about 5e-10/(ρ|Ṗ|) s. The first step is 1e-6 s.
+    fn at_corner<'a>(
+        problem: &'a Problem,
+        opts: &'a SimOptions,
+        sink: &'a mut NoSamples,
+        tilt: f64,
+    ) -> Integration<'a> {
+        let mut run = Integration::new(problem, opts, sink);
+        let t0 = 0.08;
+        let p_dot = problem.reference.velocity(t0);
+        let theta = p_dot.y.atan2(p_dot.x) - tilt;
+        let e_in_body = Vec2::new(-(1.0 + 1e-12) / RHO, (1.0 - 5e-10) / RHO);
+        let (sin, cos) = theta.sin_cos();
+        let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
+        let n = problem.reference.position(t0) - world_from_body(e_in_body);
+        let m = n - D * Vec2::new(cos, sin);
+        (run.t, run.y, run.h) = (t0, [m.x, m.y, theta, 0.0, 0.0], 1e-6);
+        run.regime = Regime::Outside {
+            k: 0,
+            on: false,
+            inv_width: 1.0 / 0.07,
+        };
+        run.f0 = run.sim.field(t0, &run.y, run.regime);
+        run
+    }
+
+    /// g at the integration's current state.
+    fn g_now(run: &Integration<'_>) -> f64 {
+        run.sim.g(run.sim.kinematics(run.t, &run.y).e)
+    }
+
+    /// Entering at the corner, the error is held outside once: the other
+    /// face is crossed outwards. Before the hold, −g fired again at its
+    /// every rise, about 2e-15 s apart: 139 750 events on the paper's
+    /// circle, and on the slow line the stall guard stopped the run after
+    /// 10⁶ of them, 2.7e-9 s on.
+    #[test]
+    fn entering_at_a_corner_the_error_leaves_again_is_decided_once() {
+        let opts = SimOptions::default();
+        // The paper's circle: the corner is held (1 event), then the error,
+        // out through +y, comes back in through it for real at 0.082 s.
+        let problem = box_problem(Reference::PaperCircle);
+        let mut sink = NoSamples;
+        let mut run = at_corner(&problem, &opts, &mut sink, 1e-3);
+        run.advance_to(0.0999).unwrap();
+        assert_eq!(run.stats.events, 2);
+        let [entry] = run.transitions[..] else {
+            panic!("{:?}", run.transitions);
+        };
+        assert_eq!((entry.from, entry.to), (Mode::Off, Mode::Inside));
+        assert!((entry.t - 0.081_999_489_665).abs() < 1e-9, "{}", entry.t);
+        assert!(run.sim.g(entry.e).abs() <= 1e-12, "{entry:?}");
+        assert!(!run.hold_outside);
+        // The slow line: one event, the hold; the error leaves through +y
+        // 5e-5 s later, and the hold ends where a probe sees it outside.
+        let problem = box_problem(slow_line());
+        let mut sink = NoSamples;
+        let mut run = at_corner(&problem, &opts, &mut sink, 1e-3);
+        run.advance_to(0.080_000_1).unwrap();
+        assert_eq!(run.stats.events, 1);
+        assert!(run.hold_outside);
+        let g = g_now(&run);
+        assert!(g < -4e-10 && g > -super::super::regime::FACE_TOL, "{g:e}");
+        run.advance_to(0.0999).unwrap();
+        assert_eq!(run.stats.events, 1);
+        assert!(run.transitions.is_empty(), "{:?}", run.transitions);
+        assert!(g_now(&run) > 0.0);
+        assert!(!run.hold_outside);
+    }
+
+    /// The hold ends with the regime: at the switching instant 0.1 s the on
+    /// law, which pushes the error in through +y, takes it inside at once,
+    /// not 1e-9 deep later. (With a tilt of 1e-7 the error stays held in
+    /// the corner through the off phase.)
+    #[test]
+    fn a_switching_instant_ends_the_hold() {
+        let opts = SimOptions::default();
+        let problem = box_problem(slow_line());
+        let mut sink = NoSamples;
+        let mut run = at_corner(&problem, &opts, &mut sink, 1e-7);
+        run.advance_to(0.0999).unwrap();
+        assert!(run.hold_outside);
+        assert!(g_now(&run) < 0.0);
+        run.advance_to(0.1001).unwrap();
+        let modes: Vec<(f64, Mode, Mode)> = run
+            .transitions
+            .iter()
+            .map(|tr| (tr.t, tr.from, tr.to))
+            .collect();
+        assert_eq!(
+            modes,
+            [(0.1, Mode::Off, Mode::On), (0.1, Mode::On, Mode::Inside)]
+        );
+        assert!(!run.hold_outside);
     }
 }

@@ -120,6 +120,9 @@ pub(super) const SAT_BASE: usize = 3;
 const SAT_EPS: f64 = 1e-13;
 /// Hysteresis on the membership function g (dimensionless).
 pub(super) const G_EPS: f64 = 1e-13;
+/// A box face counts as reached within this distance of it (ρ|c| within
+/// FACE_TOL of 1, dimensionless): at a corner both faces are judged.
+pub(super) const FACE_TOL: f64 = 1e-9;
 /// Sub-intervals of a step probed for sign changes.
 pub(super) const PROBES: usize = 4;
 
@@ -137,6 +140,11 @@ pub(super) struct Simulator<'a> {
     pub(super) disturbance: Option<Disturbance>,
     /// The saturation patterns in effect.
     pub(super) sat: SatState,
+    /// Set by [`decide_on_boundary`](Self::decide_on_boundary): it chose the
+    /// outside for an error in the (closed) box, because a face within
+    /// [`FACE_TOL`] is crossed outwards by both laws: at a corner, the face
+    /// other than the one the error came in through.
+    pub(super) held_outside: bool,
 }
 
 impl<'a> Simulator<'a> {
@@ -152,6 +160,7 @@ impl<'a> Simulator<'a> {
             limited: actuators.is_some_and(Actuators::has_limits),
             disturbance: problem.disturbance.filter(|w| !w.is_zero()),
             sat: SatState::default(),
+            held_outside: false,
         }
     }
 
@@ -422,6 +431,7 @@ impl<'a> Simulator<'a> {
         let (k, on) = self.problem.schedule.phase_at(t);
         let inv_width = 1.0 / self.problem.schedule.width(k);
         let outside = Regime::Outside { k, on, inv_width };
+        self.held_outside = false;
         let kin = self.kinematics(t, y);
         self.sat = self.fresh_sat(&kin, on, inv_width);
         let (u_in, _) = self.applied_in(&kin);
@@ -466,7 +476,7 @@ impl<'a> Simulator<'a> {
                 let r = self.rho;
                 let faces: Vec<Face> = [(false, kin.e.x), (true, kin.e.y)]
                     .into_iter()
-                    .filter(|&(_, c)| (r * c.abs() - 1.0).abs() <= 1e-9)
+                    .filter(|&(_, c)| (r * c.abs() - 1.0).abs() <= FACE_TOL)
                     .map(|(y_axis, c)| Face::Side {
                         y_axis,
                         sign: c.signum(),
@@ -489,6 +499,7 @@ impl<'a> Simulator<'a> {
                     })
                     .collect();
                 if verdicts.contains(&Some(false)) {
+                    self.held_outside = self.g(kin.e) <= 0.0;
                     return outside;
                 }
                 for (face, v) in faces.iter().zip(&verdicts) {
