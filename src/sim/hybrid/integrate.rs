@@ -722,6 +722,15 @@ mod corner_tests {
         run
     }
 
+    /// A budget of 10 000 steps (these runs take about 10): a regression
+    /// fails at once, not after 10⁶ steps of re-firing.
+    fn few_steps() -> SimOptions {
+        SimOptions {
+            max_steps: 10_000,
+            ..SimOptions::default()
+        }
+    }
+
     /// g at the integration's current state.
     fn g_now(run: &Integration<'_>) -> f64 {
         run.sim.g(run.sim.kinematics(run.t, &run.y).e)
@@ -730,11 +739,11 @@ mod corner_tests {
     /// Entering at the corner, the error is held outside once: the other
     /// face is crossed outwards. Before the hold, −g fired again at its
     /// every rise, about 2e-15 s apart: 139 750 events on the paper's
-    /// circle, and on the slow line the stall guard stopped the run after
-    /// 10⁶ of them, 2.7e-9 s on.
+    /// circle, and on the slow line, with the default budget of 10⁷ steps,
+    /// the stall guard stopped the run after 10⁶ of them, 2.7e-9 s on.
     #[test]
     fn entering_at_a_corner_the_error_leaves_again_is_decided_once() {
-        let opts = SimOptions::default();
+        let opts = few_steps();
         // The paper's circle: the corner is held (1 event), then the error,
         // out through +y, comes back in through it for real at 0.082 s.
         let problem = box_problem(Reference::PaperCircle);
@@ -772,7 +781,7 @@ mod corner_tests {
     /// the corner through the off phase.)
     #[test]
     fn a_switching_instant_ends_the_hold() {
-        let opts = SimOptions::default();
+        let opts = few_steps();
         let problem = box_problem(slow_line());
         let mut sink = NoSamples;
         let mut run = at_corner(&problem, &opts, &mut sink, 1e-7);
