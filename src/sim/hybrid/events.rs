@@ -107,8 +107,8 @@ pub(super) fn probe(
 /// past its threshold has its start value as its floor: the same event does
 /// not fire again at the same instant, and a crossing later in the step is
 /// still found. With `hold_outside` (the outside regime, after the error
-/// entered the box at a corner whose other face both laws cross outwards,
-/// see [`Simulator::decide_on_boundary`]), the region function −g has floor
+/// entered the box at a corner whose other face has the verdict "outside",
+/// see [`Simulator::held_outside`]), the region function −g has floor
 /// [`FACE_TOL`]: the error re-enters only where it is that deep, out of the
 /// reach of the corner rule, and not again at every rise of −g.
 pub(super) fn find_event(

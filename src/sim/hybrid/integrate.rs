@@ -36,8 +36,10 @@ pub(super) struct Integration<'a> {
     /// so that it does not fire again at that instant.
     floors_from_start: bool,
     /// The error entered the box, but a face within
-    /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face) is
-    /// crossed outwards by both laws, so the regime stayed outside: until
+    /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face)
+    /// has the verdict "outside" (see
+    /// [`Simulator::held_outside`](super::regime::Simulator::held_outside)),
+    /// so the regime stayed outside: until
     /// the regime changes or a probe sees the error outside the box again,
     /// it re-enters only `FACE_TOL` deep (see [`find_event`]).
     hold_outside: bool,
@@ -274,9 +276,9 @@ impl<'a> Integration<'a> {
             }
         };
         if next == regime && self.sim.held_outside {
-            // Entered at a corner whose other face is crossed outwards: −g
-            // would fire again at its every rise, 1e-14 s apart, for as long
-            // as the error stays within FACE_TOL of that face.
+            // Entered at a corner whose other face has the verdict
+            // "outside": −g would fire again at its every rise, a few 1e-15 s
+            // apart, for as long as it rises.
             self.hold_outside = true;
         }
         if next == regime && t_ev == t0 {
@@ -738,7 +740,7 @@ mod corner_tests {
 
     /// Entering at the corner, the error is held outside once: the other
     /// face is crossed outwards. Before the hold, −g fired again at its
-    /// every rise, about 2e-15 s apart: 139 750 events on the paper's
+    /// every rise, a few 1e-15 s apart: 139 750 events on the paper's
     /// circle, and on the slow line, with the default budget of 10⁷ steps,
     /// the stall guard stopped the run after 10⁶ of them, 2.7e-9 s on.
     #[test]
@@ -757,6 +759,7 @@ mod corner_tests {
         assert_eq!((entry.from, entry.to), (Mode::Off, Mode::Inside));
         assert!((entry.t - 0.081_999_489_665).abs() < 1e-9, "{}", entry.t);
         assert!(run.sim.g(entry.e).abs() <= 1e-12, "{entry:?}");
+        assert!((RHO * entry.e.y - 1.0).abs() <= 1e-12, "not through +y");
         assert!(!run.hold_outside);
         // The slow line: one event, the hold; the error leaves through +y
         // 5e-5 s later, and the hold ends where a probe sees it outside.

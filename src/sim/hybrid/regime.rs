@@ -142,8 +142,10 @@ pub(super) struct Simulator<'a> {
     pub(super) sat: SatState,
     /// Set by [`decide_on_boundary`](Self::decide_on_boundary): it chose the
     /// outside for an error in the (closed) box, because a face within
-    /// [`FACE_TOL`] is crossed outwards by both laws: at a corner, the face
-    /// other than the one the error came in through.
+    /// [`FACE_TOL`] has the verdict "outside": (3.2) does not take the error
+    /// in across it (it points out, or it is tangent or points away while
+    /// (3.1) points out). At a corner, that is the face other than the one
+    /// the error came in through.
     pub(super) held_outside: bool,
 }
 
