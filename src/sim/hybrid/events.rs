@@ -239,8 +239,8 @@ pub(super) fn refine_event(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::model::{Controller, ControllerKind, Pose, Problem, Robot, SwitchingSet};
-    use crate::sim::{Reference, Schedule};
+    use crate::sim::model::Problem;
+    use crate::sim::Reference;
     use glam::DVec2 as Vec2;
 
     /// The paper's d and ρ.
@@ -249,28 +249,7 @@ mod tests {
 
     /// The paper's example (box set), its robot placed for [`re_entry`].
     fn paper_with(m: Vec2, theta: f64) -> Problem {
-        Problem {
-            robot: Robot {
-                d: D,
-                initial: Pose { m, theta },
-                width: None,
-            },
-            reference: Reference::PaperCircle,
-            controller: Controller {
-                kind: ControllerKind::Intermittent,
-                k1: 0.2,
-                k2: 1.0,
-                rho: RHO,
-                set: SwitchingSet::Box,
-            },
-            schedule: Schedule::Periodic {
-                period: 0.1,
-                width: 0.07,
-            },
-            actuators: None,
-            disturbance: None,
-            digital: None,
-        }
+        super::super::fixtures::paper_box(Reference::PaperCircle, m, theta)
     }
 
     /// What [`re_entry`] found.

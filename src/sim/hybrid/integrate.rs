@@ -648,7 +648,6 @@ mod tests {
 #[cfg(test)]
 mod corner_tests {
     use super::*;
-    use crate::sim::model::{Controller, ControllerKind, Pose, Robot, SwitchingSet};
     use crate::sim::{NoSamples, Reference};
 
     const RHO: f64 = 9.8;
@@ -656,31 +655,7 @@ mod corner_tests {
 
     /// The paper's gains and schedule on the box, tracking `reference`.
     fn box_problem(reference: Reference) -> Problem {
-        Problem {
-            robot: Robot {
-                d: D,
-                initial: Pose {
-                    m: Vec2::new(-0.1, 0.0),
-                    theta: 0.0,
-                },
-                width: None,
-            },
-            reference,
-            controller: Controller {
-                kind: ControllerKind::Intermittent,
-                k1: 0.2,
-                k2: 1.0,
-                rho: RHO,
-                set: SwitchingSet::Box,
-            },
-            schedule: Schedule::Periodic {
-                period: 0.1,
-                width: 0.07,
-            },
-            actuators: None,
-            disturbance: None,
-            digital: None,
-        }
+        super::super::fixtures::paper_box(reference, Vec2::new(-0.1, 0.0), 0.0)
     }
 
     /// A line at 1 mm/s along x.

@@ -356,6 +356,42 @@ pub fn simulate_into(
     Integration::new(problem, opts, sink).run()
 }
 
+/// Problems shared by the unit tests of the event loop.
+#[cfg(test)]
+mod fixtures {
+    use glam::DVec2 as Vec2;
+
+    use crate::sim::model::{Controller, ControllerKind, Pose, Problem, Robot, SwitchingSet};
+    use crate::sim::{Reference, Schedule};
+
+    /// The paper's d, ρ, gains and schedule on the box, tracking
+    /// `reference` from the pose (m, θ).
+    pub(super) fn paper_box(reference: Reference, m: Vec2, theta: f64) -> Problem {
+        Problem {
+            robot: Robot {
+                d: 0.2,
+                initial: Pose { m, theta },
+                width: None,
+            },
+            reference,
+            controller: Controller {
+                kind: ControllerKind::Intermittent,
+                k1: 0.2,
+                k2: 1.0,
+                rho: 9.8,
+                set: SwitchingSet::Box,
+            },
+            schedule: Schedule::Periodic {
+                period: 0.1,
+                width: 0.07,
+            },
+            actuators: None,
+            disturbance: None,
+            digital: None,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
