@@ -243,9 +243,7 @@ mod tests {
     use crate::sim::Reference;
     use glam::DVec2 as Vec2;
 
-    /// The paper's d and ρ.
-    const D: f64 = 0.2;
-    const RHO: f64 = 9.8;
+    use super::super::fixtures::{D, RHO};
 
     /// The paper's example (box set), its robot placed for [`re_entry`].
     fn paper_with(m: Vec2, theta: f64) -> Problem {

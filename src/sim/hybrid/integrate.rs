@@ -650,8 +650,7 @@ mod corner_tests {
     use super::*;
     use crate::sim::{NoSamples, Reference};
 
-    const RHO: f64 = 9.8;
-    const D: f64 = 0.2;
+    use super::super::fixtures::{D, RHO};
 
     /// The paper's gains and schedule on the box, tracking `reference`.
     fn box_problem(reference: Reference) -> Problem {

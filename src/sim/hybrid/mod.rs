@@ -364,12 +364,17 @@ mod fixtures {
     use crate::sim::model::{Controller, ControllerKind, Pose, Problem, Robot, SwitchingSet};
     use crate::sim::{Reference, Schedule};
 
+    /// The paper's d (m).
+    pub(super) const D: f64 = 0.2;
+    /// The paper's ρ.
+    pub(super) const RHO: f64 = 9.8;
+
     /// The paper's d, ρ, gains and schedule on the box, tracking
     /// `reference` from the pose (m, θ).
     pub(super) fn paper_box(reference: Reference, m: Vec2, theta: f64) -> Problem {
         Problem {
             robot: Robot {
-                d: 0.2,
+                d: D,
                 initial: Pose { m, theta },
                 width: None,
             },
@@ -378,7 +383,7 @@ mod fixtures {
                 kind: ControllerKind::Intermittent,
                 k1: 0.2,
                 k2: 1.0,
-                rho: 9.8,
+                rho: RHO,
                 set: SwitchingSet::Box,
             },
             schedule: Schedule::Periodic {
