@@ -88,6 +88,32 @@ fn runs(c: &mut Criterion) {
     c.bench_function("csv_in_memory_20001", |b| {
         b.iter(|| black_box(output::csv(black_box(&run))))
     });
+
+    // The floor under the rows: the same 20 001 × 13 numbers through the
+    // float formatter alone (shortest round-trip digits, nothing copied, no
+    // commas, no rows). Divide by 20 001 for a row; no row can cost less.
+    let numbers: Vec<f64> = run.samples.iter().flat_map(output::row_values).collect();
+    c.bench_function("csv_floor_zmij_alone_20001", |b| {
+        let mut fmt = zmij::Buffer::new();
+        b.iter(|| {
+            let mut len = 0;
+            for &v in black_box(&numbers) {
+                len += if v == 0.0 { 1 } else { fmt.format(v).len() };
+            }
+            black_box(len)
+        })
+    });
+    // Ryū, the formatter before Żmij, for comparison.
+    c.bench_function("csv_floor_ryu_alone_20001", |b| {
+        let mut fmt = ryu::Buffer::new();
+        b.iter(|| {
+            let mut len = 0;
+            for &v in black_box(&numbers) {
+                len += if v == 0.0 { 1 } else { fmt.format(v).len() };
+            }
+            black_box(len)
+        })
+    });
 }
 
 criterion_group!(benches, runs);
