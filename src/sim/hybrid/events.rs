@@ -108,9 +108,10 @@ pub(super) fn probe(
 /// not fire again at the same instant, and a crossing later in the step is
 /// still found. With `hold_outside` (the outside regime, after the error
 /// entered the box at a corner whose other face has the verdict "outside",
-/// see [`Simulator::held_outside`]), the region function −g has floor
-/// [`FACE_TOL`]: the error re-enters only where it is that deep, out of the
-/// reach of the corner rule, and not again at every rise of −g.
+/// see [`Decision::held_outside`](super::regime::Decision::held_outside)),
+/// the region function −g has floor [`FACE_TOL`]: the error re-enters only
+/// where it is that deep, out of the reach of the corner rule, and not
+/// again at every rise of −g.
 pub(super) fn find_event(
     sim: &Simulator<'_>,
     step: &Step,

@@ -5,7 +5,7 @@ use glam::DVec2 as Vec2;
 
 use super::accumulate::{Output, Settle};
 use super::events::{find_event, illinois, probe, refine_event, Probes};
-use super::regime::{Point, Regime, Simulator, PROBES, SAT_BASE};
+use super::regime::{Decision, Point, Regime, Simulator, PROBES, SAT_BASE};
 use super::{
     Metrics, PeriodContraction, Run, Sample, SampleSink, SimError, SimOptions, SolverStats,
     Transition,
@@ -38,7 +38,7 @@ pub(super) struct Integration<'a> {
     /// The error entered the box, but a face within
     /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face)
     /// has the verdict "outside" (see
-    /// [`Simulator::held_outside`](super::regime::Simulator::held_outside)),
+    /// [`Decision::held_outside`](super::regime::Decision::held_outside)),
     /// so the regime stayed outside: until
     /// the regime changes or a probe sees the error outside the box again,
     /// it re-enters only `FACE_TOL` deep (see [`find_event`]).
@@ -256,10 +256,13 @@ impl<'a> Integration<'a> {
             }
             return self.change_regime(regime, false);
         }
-        let next = match regime {
+        let Decision {
+            regime: next,
+            held_outside,
+        } = match regime {
             Regime::Inside => self.sim.decide_on_boundary(t_ev, &self.y, true),
             Regime::Outside { .. } => self.sim.decide_on_boundary(t_ev, &self.y, false),
-            Regime::Continuous { inside } => Regime::Continuous { inside: !inside },
+            Regime::Continuous { inside } => Regime::Continuous { inside: !inside }.into(),
             // Decide by the event that fired, not by re-reading signs that
             // are zero up to rounding at the root.
             Regime::Sliding {
@@ -273,9 +276,10 @@ impl<'a> Integration<'a> {
                     // the state passed a corner of the box.
                     Regime::Outside { k, on, inv_width }
                 }
+                .into()
             }
         };
-        if next == regime && self.sim.held_outside {
+        if next == regime && held_outside {
             // Entered at a corner whose other face has the verdict
             // "outside": −g would fire again at its every rise, a few 1e-15 s
             // apart, for as long as it rises.

@@ -140,13 +140,28 @@ pub(super) struct Simulator<'a> {
     pub(super) disturbance: Option<Disturbance>,
     /// The saturation patterns in effect.
     pub(super) sat: SatState,
-    /// Set by [`decide_on_boundary`](Self::decide_on_boundary): it chose the
-    /// outside for an error in the (closed) box, because a face within
-    /// [`FACE_TOL`] has the verdict "outside": (3.2) does not take the error
-    /// in across it (it points out, or it is tangent or points away while
-    /// (3.1) points out). At a corner, that is the face other than the one
-    /// the error came in through.
+}
+
+/// What [`Simulator::decide_on_boundary`] chose at a point on the boundary.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Decision {
+    /// The regime from that point on.
+    pub(super) regime: Regime,
+    /// The outside was chosen for an error in the (closed) box, because a
+    /// face within [`FACE_TOL`] has the verdict "outside": (3.2) does not
+    /// take the error in across it (it points out, or it is tangent or
+    /// points away while (3.1) points out). At a corner, that is the face
+    /// other than the one the error came in through.
     pub(super) held_outside: bool,
+}
+
+impl From<Regime> for Decision {
+    fn from(regime: Regime) -> Self {
+        Decision {
+            regime,
+            held_outside: false,
+        }
+    }
 }
 
 impl<'a> Simulator<'a> {
@@ -162,7 +177,6 @@ impl<'a> Simulator<'a> {
             limited: actuators.is_some_and(Actuators::has_limits),
             disturbance: problem.disturbance.filter(|w| !w.is_zero()),
             sat: SatState::default(),
-            held_outside: false,
         }
     }
 
@@ -429,11 +443,10 @@ impl<'a> Simulator<'a> {
     }
 
     /// Decides the regime at a point on (or numerically at) the boundary.
-    pub(super) fn decide_on_boundary(&mut self, t: f64, y: &State, from_inside: bool) -> Regime {
+    pub(super) fn decide_on_boundary(&mut self, t: f64, y: &State, from_inside: bool) -> Decision {
         let (k, on) = self.problem.schedule.phase_at(t);
         let inv_width = 1.0 / self.problem.schedule.width(k);
         let outside = Regime::Outside { k, on, inv_width };
-        self.held_outside = false;
         let kin = self.kinematics(t, y);
         self.sat = self.fresh_sat(&kin, on, inv_width);
         let (u_in, _) = self.applied_in(&kin);
@@ -473,6 +486,7 @@ impl<'a> Simulator<'a> {
                         inv_width,
                     },
                 }
+                .into()
             }
             SwitchingSet::Box => {
                 let r = self.rho;
@@ -489,7 +503,8 @@ impl<'a> Simulator<'a> {
                         Regime::Inside
                     } else {
                         outside
-                    };
+                    }
+                    .into();
                 }
                 let verdicts: Vec<Option<bool>> = faces
                     .iter()
@@ -501,8 +516,10 @@ impl<'a> Simulator<'a> {
                     })
                     .collect();
                 if verdicts.contains(&Some(false)) {
-                    self.held_outside = self.g(kin.e) <= 0.0;
-                    return outside;
+                    return Decision {
+                        regime: outside,
+                        held_outside: self.g(kin.e) <= 0.0,
+                    };
                 }
                 for (face, v) in faces.iter().zip(&verdicts) {
                     if v.is_none() {
@@ -520,7 +537,7 @@ impl<'a> Simulator<'a> {
                             }
                         });
                         if other_ok {
-                            return sliding;
+                            return sliding.into();
                         }
                     }
                 }
@@ -529,6 +546,7 @@ impl<'a> Simulator<'a> {
                 } else {
                     outside
                 }
+                .into()
             }
         }
     }
@@ -549,7 +567,7 @@ impl<'a> Simulator<'a> {
                 inv_width,
             }
         } else {
-            self.decide_on_boundary(0.0, y, true)
+            self.decide_on_boundary(0.0, y, true).regime
         }
     }
 
