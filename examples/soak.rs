@@ -12,6 +12,10 @@
 //! `simulate --set` and a test's list take them) and stops: the runs do not
 //! draw from the generator, so case N is the same set in both modes.
 //!
+//! With `SOAK_DIGEST=FILE` in the environment it also writes one line a
+//! case to FILE (its outcome, or its steps, events and samples), so that two
+//! builds can be compared case by case with `cmp`.
+//!
 //! Values are drawn log-uniformly over wide ranges inside what validation
 //! accepts (gains 1e-3..1e3, |d| 1e-3..1e2, ρ 0.1..100, T 1e-3..10, …, and
 //! in a third of the cases each: actuator limits, a disturbance, the
@@ -222,6 +226,10 @@ fn main() {
         return;
     }
     let (mut ran, mut refused, mut failed, mut broken) = (0, 0, 0, 0);
+    // SOAK_DIGEST=FILE: one line a case (its outcome, steps and events), to
+    // compare two builds case by case with `cmp`.
+    let digest_path = std::env::var_os("SOAK_DIGEST");
+    let mut digest = String::new();
     let mut slowest: Vec<(Duration, u64, Vec<String>)> = Vec::new();
     let start = Instant::now();
     for case in 0..cases {
@@ -236,7 +244,7 @@ fn main() {
             match simulate_into(&scenario.problem, &scenario.options, &mut sink) {
                 Ok(run) => {
                     let off = worst_crossing(&scenario, &run.transitions);
-                    Ok((run.stats.accepted, sink, off))
+                    Ok((run.stats.accepted, run.stats.events, sink, off))
                 }
                 Err(e) => Err(format!("failed: {e}")),
             }
@@ -244,15 +252,24 @@ fn main() {
         let took = t0.elapsed();
         match outcome {
             Err(_) => {
+                digest.push_str(&format!("case {case}: panic\n"));
                 broken += 1;
                 println!("case {case}: PANIC with --set {}", sets.join(" --set "));
             }
-            Ok(Err(why)) if why.starts_with("refused") => refused += 1,
+            Ok(Err(why)) if why.starts_with("refused") => {
+                digest.push_str(&format!("case {case}: refused\n"));
+                refused += 1;
+            }
             Ok(Err(why)) => {
+                digest.push_str(&format!("case {case}: {why}\n"));
                 failed += 1;
                 println!("case {case}: {why}\n  --set {}", sets.join(" --set "));
             }
-            Ok(Ok((steps, sink, off))) => {
+            Ok(Ok((steps, events, sink, off))) => {
+                digest.push_str(&format!(
+                    "case {case}: {steps} steps, {events} events, {} samples\n",
+                    sink.samples
+                ));
                 ran += 1;
                 if off > OFF_BOUNDARY {
                     broken += 1;
@@ -284,6 +301,12 @@ fn main() {
             took.as_secs_f64(),
             sets.join(" --set ")
         );
+    }
+    if let Some(path) = digest_path {
+        if let Err(e) = std::fs::write(&path, digest) {
+            eprintln!("soak: cannot write {}: {e}", path.to_string_lossy());
+            std::process::exit(2);
+        }
     }
     if broken > 0 {
         std::process::exit(1);

@@ -424,3 +424,97 @@ fn a_crossing_before_another_event_in_the_same_probe_interval_is_found() {
     let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(crossings_within(&s, &run, 1e-12), 2);
 }
+
+/// Where a limit's margin changes sign within an ulp of t, the event fires
+/// at a step's start, and the limits must settle there and time move on.
+/// The soak's case 395 (seed 1: clip, wheel limits, t = 1.798 s): the
+/// outside law's ω limit stops biting at a step's start, and its margin,
+/// free, is past its threshold again at once; each flip undid the last, 10⁶
+/// times at that instant, when no floor was raised after a flip there. The
+/// flipped function now waits until it rises past its start value. Case
+/// 4395 (seed 2: scale, t = 22.128 s): v and the right wheel bind in turn,
+/// each pattern's flow crossing over to the other's side within an ulp;
+/// when only the flipped function waited, the two handed the instant to
+/// each other for ever. After more flips at one instant than there are
+/// functions, every function past there waits, and time moves on.
+#[test]
+fn limits_that_flip_within_an_ulp_settle_and_time_moves_on() {
+    let case_395 = [
+        "k1=0.06194638914062906",
+        "k2=638.905004479298",
+        "rho=16.57959207271216",
+        "d=2.514117239540245",
+        "x0=-8.348298627468072",
+        "y0=-3.79693859956018",
+        "theta0=-9.948420456679195",
+        "t_end=2.0",
+        "sample_dt=0.005330904825600852",
+        "set=disc",
+        "controller=intermittent",
+        "period=1.79181247153286",
+        "schedule=list",
+        "schedule.widths=[1.3257944512539979,0.09416792481766646,0.8674437755070523]",
+        "reference=circle",
+        "reference.radius=0.03967440806680273",
+        "reference.rate=-0.10504187207857452",
+        "reference.center=[1.2459238039638967,3.1760298349882667]",
+        "actuators.v_limit=0.1917543925081355",
+        "actuators.omega_limit=90.74102801366202",
+        "actuators.saturation=clip",
+        "actuators.v_gain=1.4804641597243666",
+        "actuators.omega_gain=0.8937313957508074",
+        "actuators.wheel_radius=0.21832393127099453",
+        "actuators.track=0.43246829499631184",
+        "actuators.wheel_limit=17.926428262940185",
+        "disturbance.vx=-0.4890770783252534",
+        "disturbance.vy=-0.26449653862694333",
+        "disturbance.omega=-0.21092479747049975",
+        "disturbance.vx_amp=0.26523162728450855",
+        "disturbance.vy_amp=0.4821912166409903",
+        "disturbance.frequency=0.49267870905170125",
+    ];
+    let case_4395 = [
+        "k1=721.4531752083311",
+        "k2=6.956050622805543",
+        "rho=0.2012710282567069",
+        "d=-0.07400284247682072",
+        "x0=6.208500387582035",
+        "y0=8.789151446373545",
+        "theta0=-7.104250333322124",
+        "t_end=22.2",
+        "sample_dt=0.033728675547912146",
+        "set=box",
+        "controller=intermittent",
+        "period=0.0018637654709935374",
+        "schedule=random",
+        "schedule.width_min=0.0006842728121168914",
+        "schedule.width_max=0.000725319021709278",
+        "seed=841",
+        "actuators.v_limit=0.018061945717740256",
+        "actuators.omega_limit=94.39056439543766",
+        "actuators.saturation=scale",
+        "actuators.v_gain=1.1007182665230275",
+        "actuators.omega_gain=1.0503184766877336",
+        "actuators.wheel_radius=0.21756575438172787",
+        "actuators.track=0.4619693049491189",
+        "actuators.wheel_limit=86.24428710765163",
+        "disturbance.vx=0.12745519148004048",
+        "disturbance.vy=0.36132965847546994",
+        "disturbance.omega=-0.3184122012968371",
+        "disturbance.vx_amp=0.09778418975754716",
+        "disturbance.vy_amp=0.13333872859829393",
+        "disturbance.frequency=0.02233888035679728",
+    ];
+    for (case, sets, stuck_at) in [(395, &case_395[..], 1.798), (4395, &case_4395[..], 22.128)] {
+        let s = paper(sets);
+        let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("case {case}: {e}"));
+        let last = run.samples.last().unwrap();
+        assert!(last.t > stuck_at, "case {case}: {}", last.t);
+        assert!(
+            s.options.t_end - last.t < s.options.sample_dt,
+            "case {case}: {}",
+            last.t
+        );
+        assert!(run.stats.events < 100_000, "case {case}: {:?}", run.stats);
+    }
+}

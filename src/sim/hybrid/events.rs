@@ -97,16 +97,22 @@ pub(super) fn probe(
     }
 }
 
+/// Every bit of [`find_event`]'s `floors_from_start`: every function's
+/// floor from its start value.
+pub(super) const EVERY_FN: u32 = u32::MAX;
+const _: () = assert!(super::regime::MAX_EVENT_FNS <= 32, "a bit a function");
+
 /// The earliest event in the step, if any (located to ~1e-13 s), the index
 /// of the event function that fired and the level of its root.
 ///
 /// An event function fires where it rises past its floor (its threshold):
 /// its root is where it rises through 0, or through the floor where it
-/// starts between the two. With `floors_from_start` (the step after an
-/// event at a step's start that changed nothing), a function that starts
-/// past its threshold has its start value as its floor: the same event does
-/// not fire again at the same instant, and a crossing later in the step is
-/// still found. With `hold_outside` (the outside regime, after the error
+/// starts between the two. A function whose bit is set in
+/// `floors_from_start` (bit i for function i: all of them in the step after
+/// an event at a step's start that changed nothing, the flipped one after a
+/// limit's event there) and that starts past its threshold has its start
+/// value as its floor: the same event does not fire again at the same
+/// instant, and a crossing later in the step is still found. With `hold_outside` (the outside regime, after the error
 /// entered the box at a corner whose other face has the verdict "outside",
 /// see [`Decision::held_outside`](super::regime::Decision::held_outside)),
 /// the region function −g has floor [`FACE_TOL`]: the error re-enters only
@@ -118,13 +124,13 @@ pub(super) fn find_event(
     t1: f64,
     regime: Regime,
     probes: &Probes,
-    floors_from_start: bool,
+    floors_from_start: u32,
     hold_outside: bool,
 ) -> Option<(f64, usize, f64)> {
     let (v0, thr0, _) = sim.event_values(&probes.points[0], regime);
     let mut floor = thr0;
-    if floors_from_start {
-        for (f, v) in floor.iter_mut().zip(v0) {
+    for (i, (f, v)) in floor.iter_mut().zip(v0).enumerate() {
+        if floors_from_start & (1 << i) != 0 {
             *f = f.max(v);
         }
     }
@@ -302,8 +308,7 @@ mod tests {
         let rate = RHO * 0.1 * theta.sin();
         let crossing = (1e-13 - v0) / rate;
         let probes = probe(&sim, &step, h, regime, Some(&y0));
-        let found =
-            find_event(&sim, &step, h, regime, &probes, false, false).expect("it re-enters");
+        let found = find_event(&sim, &step, h, regime, &probes, 0, false).expect("it re-enters");
         // (For an event at the step start the integrator takes no step;
         // refining one there is a zero-length step, unused below.)
         let (t_ev, s) = refine_event(

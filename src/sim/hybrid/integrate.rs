@@ -4,8 +4,8 @@
 use glam::DVec2 as Vec2;
 
 use super::accumulate::{Output, Settle};
-use super::events::{find_event, illinois, probe, refine_event, Probes};
-use super::regime::{Decision, Point, Regime, Simulator, PROBES, SAT_BASE};
+use super::events::{find_event, illinois, probe, refine_event, Probes, EVERY_FN};
+use super::regime::{Decision, Point, Regime, Simulator, MAX_EVENT_FNS, PROBES, SAT_BASE};
 use super::{
     Metrics, PeriodContraction, Run, Sample, SampleSink, SimError, SimOptions, SolverStats,
     Transition,
@@ -30,11 +30,12 @@ pub(super) struct Integration<'a> {
     h: f64,
     /// The next step is the first of a piece (its start is a new point).
     fresh_piece: bool,
-    /// In the next step, event functions that start past their thresholds
-    /// fire only above their start values: set after an event at the step's
-    /// start that changed nothing, or that flipped a limit's pattern there,
-    /// so that it does not fire again at that instant.
-    floors_from_start: bool,
+    /// In the next step, the event functions of these bits (bit i for
+    /// function i) that start past their thresholds fire only above their
+    /// start values, so that an event does not fire again at that instant:
+    /// all of them after an event at the step's start that changed nothing;
+    /// only the flipped one after a limit's event there.
+    floors_from_start: u32,
     /// The error entered the box, but a face within
     /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face)
     /// has the verdict "outside" (see
@@ -43,6 +44,9 @@ pub(super) struct Integration<'a> {
     /// the regime changes or a probe sees the error outside the box again,
     /// it re-enters only `FACE_TOL` deep (see [`find_event`]).
     hold_outside: bool,
+    /// Limit flips at a step's start, at one instant: the instant and how
+    /// many (see [`handle_event`](Self::handle_event)).
+    flips_at_start: (f64, usize),
     out: Output<'a>,
     metrics: Metrics,
     transitions: Vec<Transition>,
@@ -94,8 +98,9 @@ impl<'a> Integration<'a> {
             f0,
             h,
             fresh_piece: true,
-            floors_from_start: false,
+            floors_from_start: 0,
             hold_outside: false,
+            flips_at_start: (f64::NAN, 0),
             out: Output::new(sink, opts.sample_count() as usize, opts.sample_dt),
             metrics,
             transitions: Vec::new(),
@@ -189,7 +194,7 @@ impl<'a> Integration<'a> {
                 self.floors_from_start,
                 self.hold_outside,
             );
-            self.floors_from_start = false;
+            self.floors_from_start = 0;
             if let Some((t_ev, index, level)) = event {
                 self.handle_event(&step, t_ev, index, level)?;
                 return Ok(false);
@@ -252,7 +257,27 @@ impl<'a> Integration<'a> {
             // A limit started or stopped biting: same regime, new pattern.
             self.sim.flip_sat(t_ev, &self.y, regime, index);
             if t_ev == t0 {
-                self.floors_from_start = true;
+                // At a step's start, the flipped function alone waits until
+                // it rises past its start value: where its margin changes
+                // sign within an ulp of t, it would flip back and forth at
+                // this instant for ever. Any other limit past its threshold
+                // here must flip here too: when every floor was raised, one
+                // whose margin shrank never flipped, and its input went
+                // unclipped.
+                let (at, count) = self.flips_at_start;
+                let count = if at == t0 { count + 1 } else { 1 };
+                self.flips_at_start = (t0, count);
+                // Settling needs at most one flip a function. More means
+                // two patterns hand the instant to each other (the state is
+                // where the binding limit changes, and each pattern's flow
+                // crosses over to the other's side within an ulp): then
+                // every function past here waits, as after a no-op, and time
+                // moves on.
+                self.floors_from_start = if count > MAX_EVENT_FNS {
+                    EVERY_FN
+                } else {
+                    1 << index
+                };
             }
             return self.change_regime(regime, false);
         }
@@ -290,7 +315,7 @@ impl<'a> Integration<'a> {
             // functions already past their thresholds fire only above their
             // start values, so that the loop progresses and a crossing
             // later in that step is still found.
-            self.floors_from_start = true;
+            self.floors_from_start = EVERY_FN;
         }
         self.change_regime(next, true)
     }
@@ -780,5 +805,75 @@ mod corner_tests {
             [(0.1, Mode::Off, Mode::On), (0.1, Mode::On, Mode::Inside)]
         );
         assert!(!run.hold_outside);
+    }
+}
+
+#[cfg(test)]
+mod limit_tests {
+    use super::*;
+    use crate::sim::robot::{Actuators, SatPattern, Saturation};
+    use crate::sim::{NoSamples, Reference};
+
+    use super::super::fixtures::D;
+
+    /// The paper's problem inside Ωρ at t = 0 from M = `m`, θ = `theta`,
+    /// with limits of `fraction` (v, ω) of the inside law's commands there.
+    fn limited(saturation: Saturation, m: Vec2, theta: f64, fraction: (f64, f64)) -> Problem {
+        let mut problem = super::super::fixtures::paper_box(Reference::PaperCircle, m, theta);
+        let sim = Simulator::new(&problem);
+        let cmd = sim.inside_law(&sim.kinematics(0.0, &[m.x, m.y, theta, 0.0, 0.0]));
+        problem.actuators = Some(Actuators {
+            v_limit: Some(fraction.0 * cmd.v.abs()),
+            omega_limit: Some(fraction.1 * cmd.omega.abs()),
+            saturation,
+            ..Actuators::default()
+        });
+        problem
+    }
+
+    /// Both commands are beyond their limits at the first step's start, but
+    /// the pattern is left free: both limit functions are past their
+    /// thresholds there, and both must flip at that instant, whichever
+    /// fires first. Then, at every 50 µs over 1 ms, the pattern is the one
+    /// the commands call for. Before, the first flip raised the other
+    /// function's floor to its start value: ω, whose margin shrank, was
+    /// never clipped (a probe over 720 such starts, clip and scale: 252
+    /// ended wrong).
+    #[test]
+    fn every_limit_past_at_a_step_start_flips_there() {
+        // The error (0.03, −0.04) and (−0.02, 0.06) in the body frame.
+        let clip = (Saturation::Clip, Vec2::new(-0.23, 0.04), 0.0);
+        let theta: f64 = 4.16;
+        let m = Vec2::new(0.02, -0.06) - D * Vec2::new(theta.cos(), theta.sin());
+        let scale = (Saturation::Scale, m, theta);
+        for (saturation, m, theta) in [clip, scale] {
+            let problem = limited(saturation, m, theta, (0.5, 0.3));
+            let Some(actuators) = problem.actuators.clone() else {
+                unreachable!("limited() sets them");
+            };
+            let opts = SimOptions {
+                max_steps: 10_000,
+                ..SimOptions::default()
+            };
+            let mut sink = NoSamples;
+            let mut run = Integration::new(&problem, &opts, &mut sink);
+            assert_eq!(run.regime, Regime::Inside);
+            let cmd0 = run.sim.inside_law(&run.sim.kinematics(0.0, &run.y));
+            let want0 = actuators.pattern_of(cmd0);
+            assert_ne!(want0.held[1], 0, "{saturation:?}: ω is limited at t = 0");
+            run.sim.sat.inner = SatPattern::default();
+            run.f0 = run.sim.field(0.0, &run.y, run.regime);
+            for j in 1..=20 {
+                run.advance_to(j as f64 * 5e-5).unwrap();
+                assert_eq!(run.regime, Regime::Inside);
+                let cmd = run.sim.inside_law(&run.sim.kinematics(run.t, &run.y));
+                assert_eq!(
+                    run.sim.sat.inner,
+                    actuators.pattern_of(cmd),
+                    "{saturation:?} at t = {}",
+                    run.t
+                );
+            }
+        }
     }
 }
