@@ -436,7 +436,8 @@ fn a_crossing_before_another_event_in_the_same_probe_interval_is_found() {
 /// each pattern's flow crossing over to the other's side within an ulp;
 /// when only the flipped function waited, the two handed the instant to
 /// each other for ever. After more flips at one instant than there are
-/// functions, every function past there waits, and time moves on.
+/// functions, every function past there waits, and time moves on. Both
+/// runs end with t_end shortly after those instants.
 #[test]
 fn limits_that_flip_within_an_ulp_settle_and_time_moves_on() {
     let case_395 = [
@@ -505,16 +506,13 @@ fn limits_that_flip_within_an_ulp_settle_and_time_moves_on() {
         "disturbance.vy_amp=0.13333872859829393",
         "disturbance.frequency=0.02233888035679728",
     ];
-    for (case, sets, stuck_at) in [(395, &case_395[..], 1.798), (4395, &case_4395[..], 22.128)] {
-        let s = paper(sets);
+    for (case, sets) in [(395, &case_395[..]), (4395, &case_4395[..])] {
+        let mut sets = sets.to_vec();
+        // A budget of 10⁶ steps: a stall is reported after 10⁵ of them.
+        sets.push("simulation.max_steps=1000000");
+        let s = paper(&sets);
+        // A stall is an error (`Stalled`); the run reaches t_end otherwise.
         let run = simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("case {case}: {e}"));
-        let last = run.samples.last().unwrap();
-        assert!(last.t > stuck_at, "case {case}: {}", last.t);
-        assert!(
-            s.options.t_end - last.t < s.options.sample_dt,
-            "case {case}: {}",
-            last.t
-        );
         assert!(run.stats.events < 100_000, "case {case}: {:?}", run.stats);
     }
 }

@@ -110,9 +110,10 @@ const _: () = assert!(super::regime::MAX_EVENT_FNS <= 32, "a bit a function");
 /// starts between the two. A function whose bit is set in
 /// `floors_from_start` (bit i for function i: all of them in the step after
 /// an event at a step's start that changed nothing, the flipped one after a
-/// limit's event there) and that starts past its threshold has its start
-/// value as its floor: the same event does not fire again at the same
-/// instant, and a crossing later in the step is still found. With `hold_outside` (the outside regime, after the error
+/// limit's event there, all after too many such flips at one instant) and
+/// that starts past its threshold has its start value as its floor: the
+/// same event does not fire again at the same instant, and a crossing later
+/// in the step is still found. With `hold_outside` (the outside regime, after the error
 /// entered the box at a corner whose other face has the verdict "outside",
 /// see [`Decision::held_outside`](super::regime::Decision::held_outside)),
 /// the region function −g has floor [`FACE_TOL`]: the error re-enters only

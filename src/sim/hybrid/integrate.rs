@@ -34,7 +34,8 @@ pub(super) struct Integration<'a> {
     /// function i) that start past their thresholds fire only above their
     /// start values, so that an event does not fire again at that instant:
     /// all of them after an event at the step's start that changed nothing;
-    /// only the flipped one after a limit's event there.
+    /// only the flipped one after a limit's event there, unless more limits
+    /// than there are event functions flipped at that instant (then all).
     floors_from_start: u32,
     /// The error entered the box, but a face within
     /// [`FACE_TOL`](super::regime::FACE_TOL) (at a corner, the other face)
@@ -260,14 +261,15 @@ impl<'a> Integration<'a> {
                 // At a step's start, the flipped function alone waits until
                 // it rises past its start value: where its margin changes
                 // sign within an ulp of t, it would flip back and forth at
-                // this instant for ever. Any other limit past its threshold
-                // here must flip here too: when every floor was raised, one
-                // whose margin shrank never flipped, and its input went
-                // unclipped.
+                // this instant for ever. The other functions are probed as
+                // usual, so another limit still past its threshold at the
+                // first probe flips here too: when every floor was raised,
+                // one whose margin shrank was not flipped for at least that
+                // whole step, and its input went unclipped meanwhile.
                 let (at, count) = self.flips_at_start;
                 let count = if at == t0 { count + 1 } else { 1 };
                 self.flips_at_start = (t0, count);
-                // Settling needs at most one flip a function. More means
+                // Settling takes about one flip a function. Many more means
                 // two patterns hand the instant to each other (the state is
                 // where the binding limit changes, and each pattern's flow
                 // crosses over to the other's side within an ulp): then
@@ -836,9 +838,10 @@ mod limit_tests {
     /// thresholds there, and both must flip at that instant, whichever
     /// fires first. Then, at every 50 µs over 1 ms, the pattern is the one
     /// the commands call for. Before, the first flip raised the other
-    /// function's floor to its start value: ω, whose margin shrank, was
-    /// never clipped (a probe over 720 such starts, clip and scale: 252
-    /// ended wrong).
+    /// function's floor to its start value: ω, whose margin shrank, was not
+    /// clipped for at least the whole first step (in a probe over 720 such
+    /// starts, clip and scale, not kept: 252 had a wrong pattern at one
+    /// of these checks).
     #[test]
     fn every_limit_past_at_a_step_start_flips_there() {
         // The error (0.03, −0.04) and (−0.02, 0.06) in the body frame.
