@@ -523,3 +523,34 @@ fn a_slow_run_reports_its_progress() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(o.stderr.is_empty(), "{}", stderr(&o));
 }
+
+/// On a terminal the progress is a bar over simulated time, not lines, and
+/// it is cleared before the summary. The terminal is `script`'s pty
+/// (util-linux, on every Debian).
+#[test]
+fn a_slow_run_on_a_terminal_shows_a_bar() {
+    let dir = tempfile::tempdir().unwrap();
+    let command = format!(
+        "{} simulate --t-end 2000 --out run.csv",
+        env!("CARGO_BIN_EXE_intertrack")
+    );
+    let o = Command::new("script")
+        .args(["-qec", &command, "/dev/null"])
+        .current_dir(dir.path())
+        .env("INTERTRACK_PROGRESS_AFTER", "0")
+        .output()
+        .expect("script (util-linux) runs");
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The pty carries stdout and stderr together.
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains(" simulating ["), "{text}");
+    assert!(text.contains(" s of 2000.000 s"), "{text}");
+    assert!(!text.contains("intertrack: simulating: t = "), "{text}");
+    // Cleared (the line erased) before the summary follows.
+    let summary = text.find("metrics over 2000 s:").expect("the summary");
+    let last_bar = text.rfind(" simulating [").expect("a bar");
+    assert!(last_bar < summary, "{text}");
+    assert!(text[last_bar..summary].contains("\u{1b}[2K"), "{text}");
+    let csv = std::fs::read_to_string(dir.path().join("run.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 200_001);
+}

@@ -25,8 +25,9 @@ pub(super) struct SimulateArgs {
     /// file) instead of text to stderr.
     #[arg(long, value_name = "FILE|-")]
     pub(super) json: Option<Destination>,
-    /// Print no summary, and no progress lines (a run that takes more than
-    /// a second says every 2 s on stderr how far it has got).
+    /// Print no summary, and no progress (a run that takes more than a
+    /// second shows on stderr how far it has got: a bar on a terminal, a
+    /// line every 2 s otherwise).
     #[arg(long, short)]
     pub(super) quiet: bool,
 }
@@ -95,24 +96,39 @@ const REPORT_EVERY: Duration = Duration::from_secs(2);
 const LOOK_EVERY: u32 = 16;
 
 /// A sink that passes the samples on and, once a run has taken longer than
-/// `after`, says on stderr every [`REPORT_EVERY`] how far it has got: a
-/// slow (stiff) run is not a silent one, and the user can stop it.
+/// `after`, shows on stderr how far it has got: a slow (stiff) run is not a
+/// silent one, and the user can stop it. On a terminal that is a progress
+/// bar over simulated time, like `sweep`'s and `render`'s; elsewhere (a
+/// log, a pipe) a line every [`REPORT_EVERY`].
 struct Progress<'a> {
     inner: &'a mut dyn SampleSink,
     t_end: f64,
     start: Instant,
     next_report: Duration,
     count: u32,
+    /// Whether stderr is a terminal.
+    terminal: bool,
+    /// The bar, once shown (terminal only).
+    bar: Option<indicatif::ProgressBar>,
 }
+
+/// Steps of the bar over [0, t_end].
+const BAR_STEPS: u64 = 1000;
+
+/// Updates of the bar, at most this often.
+const BAR_EVERY: Duration = Duration::from_millis(100);
 
 impl<'a> Progress<'a> {
     fn new(inner: &'a mut dyn SampleSink, t_end: f64, after: Duration) -> Self {
+        use std::io::IsTerminal;
         Progress {
             inner,
             t_end,
             start: Instant::now(),
             next_report: after,
             count: 0,
+            terminal: std::io::stderr().is_terminal(),
+            bar: None,
         }
     }
 
@@ -121,20 +137,56 @@ impl<'a> Progress<'a> {
         if elapsed < self.next_report {
             return;
         }
-        self.next_report = elapsed + REPORT_EVERY;
         let secs = elapsed.as_secs_f64();
-        let pace = if t > 0.0 {
-            format!(
-                "; at this pace about {:.0} s more",
-                (secs * (self.t_end - t) / t).max(0.0)
-            )
-        } else {
-            String::new()
-        };
+        // At this pace, the rest of the run takes about this long.
+        let more = (t > 0.0).then(|| match (secs * (self.t_end - t) / t).max(0.0) {
+            m if m < 1.0 => "under 1 s".to_string(),
+            m => format!("about {m:.0} s"),
+        });
+        if self.terminal {
+            self.next_report = elapsed + BAR_EVERY;
+            let more = more.map_or_else(String::new, |m| format!(", {m} more"));
+            let bar = self.bar.get_or_insert_with(new_bar);
+            bar.set_message(format!("t = {t:.3} s of {:.3} s{more}", self.t_end));
+            bar.set_position(bar_position(t, self.t_end));
+            return;
+        }
+        self.next_report = elapsed + REPORT_EVERY;
+        let pace = more.map_or_else(String::new, |m| format!("; at this pace {m} more"));
         eprintln!(
             "intertrack: simulating: t = {t:.3} s of {:.3} s after {secs:.1} s{pace} (Ctrl-C stops it)",
             self.t_end
         );
+    }
+}
+
+/// The bar of a slow run: simulated time so far, and an estimate of the
+/// rest in its message.
+fn new_bar() -> indicatif::ProgressBar {
+    let bar = indicatif::ProgressBar::new(BAR_STEPS);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} simulating [{bar:40}] {msg} (Ctrl-C stops it)",
+    ) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    bar
+}
+
+/// Where simulated time `t` of `t_end` puts the bar.
+fn bar_position(t: f64, t_end: f64) -> u64 {
+    if t_end > 0.0 {
+        ((t / t_end).clamp(0.0, 1.0) * BAR_STEPS as f64) as u64
+    } else {
+        BAR_STEPS
+    }
+}
+
+impl Drop for Progress<'_> {
+    /// The bar goes before the summary is printed (or the error reported).
+    fn drop(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
     }
 }
 
