@@ -95,25 +95,22 @@ fn runs(c: &mut Criterion) {
     let numbers: Vec<f64> = run.samples.iter().flat_map(output::row_values).collect();
     c.bench_function("csv_floor_zmij_alone_20001", |b| {
         let mut fmt = zmij::Buffer::new();
-        b.iter(|| {
-            let mut len = 0;
-            for &v in black_box(&numbers) {
-                len += if v == 0.0 { 1 } else { fmt.format(v).len() };
-            }
-            black_box(len)
-        })
+        b.iter(|| formatted_len(black_box(&numbers), |v| fmt.format(v).len()))
     });
     // Ryū, the formatter before Żmij, for comparison.
     c.bench_function("csv_floor_ryu_alone_20001", |b| {
         let mut fmt = ryu::Buffer::new();
-        b.iter(|| {
-            let mut len = 0;
-            for &v in black_box(&numbers) {
-                len += if v == 0.0 { 1 } else { fmt.format(v).len() };
-            }
-            black_box(len)
-        })
+        b.iter(|| formatted_len(black_box(&numbers), |v| fmt.format(v).len()))
     });
+}
+
+/// The bytes of `numbers` formatted one by one by `format` (a zero as the
+/// one byte `0`, as the CSV writes it).
+fn formatted_len(numbers: &[f64], mut format: impl FnMut(f64) -> usize) -> usize {
+    numbers
+        .iter()
+        .map(|&v| if v == 0.0 { 1 } else { format(v) })
+        .sum()
 }
 
 criterion_group!(benches, runs);
