@@ -291,6 +291,43 @@ fn invalid_and_failed_cells_keep_their_rows() {
     assert!(err.contains("0 < width < period"), "{err}");
 }
 
+/// A cell too stiff for the step budget is refused at once, as `--set`
+/// refuses it, with the key and the time scale: it does not grind through
+/// its whole step budget to fail (10⁷ steps, ≈ 11 s a cell in release
+/// before). The cells beside it run.
+#[test]
+fn stiff_cells_are_refused_at_once_naming_the_key_and_the_time_scale() {
+    // A budget of 10⁶ steps, so that a regression fails in seconds.
+    let sets = ["t_end=6".to_string(), "simulation.max_steps=1000000".into()];
+    let base = Template::parse(PAPER_TOML, "paper", &sets).unwrap();
+    let x = Axis::parse("--x", "k1=0.2:1e9:2", false).unwrap();
+    let sweep = Sweep::new(base, x, None).unwrap();
+    let cells = atlas::run_cells(&sweep, &[0, 1], 1, &Progress::new())
+        .unwrap()
+        .unwrap();
+    assert_ne!(cells[0].status, Status::Invalid, "{:?}", cells[0].reason);
+    assert_eq!(cells[1].status, Status::Invalid);
+    let reason = cells[1].reason.as_deref().unwrap_or_default();
+    for needle in [
+        "controller.k1",
+        "too stiff",
+        "time scale 1e-9 s",
+        "max_steps",
+    ] {
+        assert!(reason.contains(needle), "{needle}: {reason}");
+    }
+    // The same refusal as a single run's.
+    let single = Scenario::from_toml_str(
+        PAPER_TOML,
+        "paper",
+        &[&sets[..], &["k1=1e9".into()]].concat(),
+    );
+    match single {
+        Ok(_) => panic!("k1 = 1e9 was accepted"),
+        Err(e) => assert_eq!(e.to_string(), reason),
+    }
+}
+
 #[test]
 fn statuses_cover_outside_and_settled() {
     // A tiny horizon never reaches the set from θ0 = 2 at T = 2 s;

@@ -184,9 +184,15 @@ impl Sweep {
         sets
     }
 
-    /// The validated scenario of cell `i`.
+    /// The validated scenario of cell `i`, checked against the limits as a
+    /// scenario loaded with `--set` is ([`Scenario::check_limits`]): a cell
+    /// too stiff for the step budget, or one whose magnitudes would
+    /// overflow, is refused at once with the key and the time scale, instead
+    /// of grinding through its whole step budget and failing.
     pub fn scenario(&self, i: usize) -> Result<Scenario, ScenarioError> {
-        self.template.instantiate(&self.cell_sets(i))
+        let scenario = self.template.instantiate(&self.cell_sets(i))?;
+        scenario.check_limits(self.template.origin())?;
+        Ok(scenario)
     }
 
     /// The base scenario's point in the plane (x, y), in axis units: the
