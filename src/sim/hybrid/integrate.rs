@@ -819,18 +819,25 @@ mod limit_tests {
     use super::super::fixtures::D;
 
     /// The paper's problem inside Ωρ at t = 0 from M = `m`, θ = `theta`,
-    /// with limits of `fraction` (v, ω) of the inside law's commands there.
-    fn limited(saturation: Saturation, m: Vec2, theta: f64, fraction: (f64, f64)) -> Problem {
+    /// with limits of `fraction` (v, ω) of the inside law's commands there;
+    /// and those limits.
+    fn limited(
+        saturation: Saturation,
+        m: Vec2,
+        theta: f64,
+        fraction: (f64, f64),
+    ) -> (Problem, Actuators) {
         let mut problem = super::super::fixtures::paper_box(Reference::PaperCircle, m, theta);
         let sim = Simulator::new(&problem);
         let cmd = sim.inside_law(&sim.kinematics(0.0, &[m.x, m.y, theta, 0.0, 0.0]));
-        problem.actuators = Some(Actuators {
+        let actuators = Actuators {
             v_limit: Some(fraction.0 * cmd.v.abs()),
             omega_limit: Some(fraction.1 * cmd.omega.abs()),
             saturation,
             ..Actuators::default()
-        });
-        problem
+        };
+        problem.actuators = Some(actuators.clone());
+        (problem, actuators)
     }
 
     /// Both commands are beyond their limits at the first step's start, but
@@ -850,10 +857,7 @@ mod limit_tests {
         let m = Vec2::new(0.02, -0.06) - D * Vec2::new(theta.cos(), theta.sin());
         let scale = (Saturation::Scale, m, theta);
         for (saturation, m, theta) in [clip, scale] {
-            let problem = limited(saturation, m, theta, (0.5, 0.3));
-            let Some(actuators) = problem.actuators.clone() else {
-                unreachable!("limited() sets them");
-            };
+            let (problem, actuators) = limited(saturation, m, theta, (0.5, 0.3));
             let opts = SimOptions {
                 max_steps: 10_000,
                 ..SimOptions::default()
