@@ -4,27 +4,25 @@
 //! (He, Han, Wei & Li, *MBE* 21(3), 2024), as an exact hybrid simulator with
 //! a GPU renderer.
 //!
+//! The simulation core is the crate `intertrack-core` (no GPU, window or
+//! terminal code), re-exported here so that `intertrack::sim::…` reads the
+//! same; this crate adds the renderer, the app and the command line.
+//!
 //! Layers; each depends only on the ones it names:
-//! - [`sim`]: the simulation core (no I/O, no graphics);
-//! - [`scenario`]: TOML scenario files and `--set` overrides → a problem (sim);
-//! - [`output`]: CSV and JSON writers, written atomically (sim);
-//! - [`jobs`]: progress, cancellation and the worker pool of batch work;
-//! - [`atlas`]: parameter sweeps on every core, Theorem 1's boundary (sim, scenario, output);
-//! - [`montecarlo`]: runs over the measurement noise, percentile bands of |ẽ| (sim);
+//! - [`sim`], [`scenario`], [`output`], [`jobs`], [`atlas`], [`montecarlo`]:
+//!   the core (`intertrack-core`);
+//! - [`progress`]: progress bars on the terminal;
 //! - [`render`]: the wgpu renderer; knows nothing of the simulation;
 //! - [`headless`]: offscreen frames, sequences and animations (sim, render);
 //! - [`ui`]: the interactive tuning app (sim, scenario, render, headless);
 //! - [`cli`]: the command-line front end (all of the above).
 
-pub mod atlas;
+pub use intertrack_core::{atlas, jobs, montecarlo, output, scenario, sim};
+
 pub mod cli;
 pub mod headless;
-pub mod jobs;
-pub mod montecarlo;
-pub mod output;
+pub mod progress;
 pub mod render;
-pub mod scenario;
-pub mod sim;
 pub mod ui;
 
 #[cfg(test)]

@@ -210,7 +210,7 @@ fn with_progress_bar<T: Send>(
 ) -> Result<T, Failure> {
     std::thread::scope(|scope| {
         let worker = scope.spawn(work);
-        let bar = crate::output::progress_bar(n, quiet, what, unit);
+        let bar = crate::progress::progress_bar(n, quiet, what, unit);
         while !worker.is_finished() {
             bar.set_position(progress.done() as u64);
             std::thread::sleep(std::time::Duration::from_millis(10));

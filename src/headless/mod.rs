@@ -297,7 +297,7 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     let adapter = frames.adapter();
     let msaa = frames.msaa();
 
-    let progress = crate::output::progress_bar(times.len(), job.quiet, "rendering", "frames");
+    let progress = crate::progress::progress_bar(times.len(), job.quiet, "rendering", "frames");
     let fps = match job.times {
         FrameTimes::Range { fps, .. } => fps,
         FrameTimes::At(_) => 1.0,

@@ -19,8 +19,8 @@ pub const DUTY: &str = "duty";
 /// each axis (the duty last), validated by the same rules as `--set`.
 ///
 /// ```
-/// use intertrack::atlas::{Axis, Sweep};
-/// use intertrack::scenario::{Template, PAPER_TOML};
+/// use intertrack_core::atlas::{Axis, Sweep};
+/// use intertrack_core::scenario::{Template, PAPER_TOML};
 /// let base = Template::parse(PAPER_TOML, "paper.toml", &[]).unwrap();
 /// let x = Axis::parse("--x", "period=0.1:0.4:4", false).unwrap();
 /// let y = Axis::parse("--y", "duty=0.25:0.75:3", false).unwrap();
@@ -240,7 +240,7 @@ impl Shard {
     /// Parses `I/N`.
     ///
     /// ```
-    /// use intertrack::atlas::Shard;
+    /// use intertrack_core::atlas::Shard;
     /// let s = Shard::parse("2/4").unwrap();
     /// assert_eq!(s.range(10), 2..5);
     /// assert!(Shard::parse("5/4").is_err());

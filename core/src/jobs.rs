@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// Carlo study): workers count what they finish; any thread may cancel.
 ///
 /// ```
-/// let p = intertrack::jobs::Progress::new();
+/// let p = intertrack_core::jobs::Progress::new();
 /// p.finished_one();
 /// assert_eq!(p.done(), 1);
 /// p.cancel();

@@ -116,7 +116,7 @@ impl Transition {
     ///
     /// ```
     /// use glam::DVec2;
-    /// use intertrack::sim::{Mode, Transition};
+    /// use intertrack_core::sim::{Mode, Transition};
     ///
     /// let at = |from, to| Transition { t: 1.0, from, to, e: DVec2::ZERO };
     /// assert!(at(Mode::Off, Mode::Inside).crosses_boundary());
@@ -319,8 +319,8 @@ impl SampleSink for NoSamples {
 /// sampled-data loop ([`super::digital`]) when `problem.digital` is set.
 ///
 /// ```
-/// use intertrack::scenario::Scenario;
-/// use intertrack::sim::{simulate, Mode};
+/// use intertrack_core::scenario::Scenario;
+/// use intertrack_core::sim::{simulate, Mode};
 /// let scenario = Scenario::paper();
 /// let run = simulate(&scenario.problem, &scenario.options).unwrap();
 /// assert_eq!(run.samples.len(), 2001);
@@ -338,8 +338,8 @@ pub fn simulate(problem: &Problem, opts: &SimOptions) -> Result<Run, SimError> {
 /// keeping them: the returned [`Run`] has empty `samples`.
 ///
 /// ```
-/// use intertrack::scenario::Scenario;
-/// use intertrack::sim::{simulate, simulate_into, NoSamples};
+/// use intertrack_core::scenario::Scenario;
+/// use intertrack_core::sim::{simulate, simulate_into, NoSamples};
 /// let s = Scenario::paper();
 /// let summary = simulate_into(&s.problem, &s.options, &mut NoSamples).unwrap();
 /// assert!(summary.samples.is_empty());

@@ -17,8 +17,8 @@
 //! - [`table`]: the CSV, shard parts and their byte-exact merge.
 //!
 //! ```
-//! use intertrack::atlas::{run_cells, Axis, Progress, Status, Sweep};
-//! use intertrack::scenario::{Template, PAPER_TOML};
+//! use intertrack_core::atlas::{run_cells, Axis, Progress, Status, Sweep};
+//! use intertrack_core::scenario::{Template, PAPER_TOML};
 //! let base = Template::parse(PAPER_TOML, "paper.toml", &["theta0=2".into(), "t_end=5".into()]).unwrap();
 //! let x = Axis::parse("--x", "period=0.08:0.2:3", false).unwrap();
 //! let sweep = Sweep::new(base, x, None).unwrap();
@@ -72,7 +72,7 @@ pub enum AtlasError {
 /// Keys whose value is a string, a list or an integer are left out.
 ///
 /// ```
-/// let keys = intertrack::atlas::sweepable_keys(&intertrack::scenario::Scenario::paper());
+/// let keys = intertrack_core::atlas::sweepable_keys(&intertrack_core::scenario::Scenario::paper());
 /// assert!(keys.contains(&"schedule.period".to_string()));
 /// assert!(keys.contains(&"duty".to_string()));
 /// assert!(!keys.contains(&"controller.set".to_string()));

@@ -8,7 +8,7 @@ pub const MAX_AXIS_CELLS: usize = 4096;
 /// One axis of a sweep: `n` values of `key` from `lo` to `hi`.
 ///
 /// ```
-/// use intertrack::atlas::Axis;
+/// use intertrack_core::atlas::Axis;
 /// let x = Axis::parse("--x", "period=0.05:0.2:4", false).unwrap();
 /// assert_eq!(x.values(), vec![0.05, 0.1, 0.15000000000000002, 0.2]);
 /// let y = Axis::parse("--y", "rho=1:100:3", true).unwrap();

@@ -56,7 +56,7 @@ pub enum OutputError {
 /// Where one output of a command goes: a file, or standard output (`-`).
 ///
 /// ```
-/// use intertrack::output::Destination;
+/// use intertrack_core::output::Destination;
 /// assert_eq!("-".parse::<Destination>(), Ok(Destination::Stdout));
 /// assert_eq!("a.csv".parse::<Destination>(), Ok(Destination::File("a.csv".into())));
 /// ```
@@ -388,23 +388,6 @@ pub fn summary_json(run: &Run) -> serde_json::Value {
 /// Writes `bytes` to `path` atomically (temporary file + rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     Destination::File(path.to_path_buf()).write_all(bytes)
-}
-
-/// A progress bar on stderr for `n` items of work (`what`, e.g. "sweeping";
-/// `unit`, e.g. "cells"), or a hidden one with `quiet`, for fewer than two
-/// items, or when stderr is not a terminal.
-pub fn progress_bar(n: usize, quiet: bool, what: &str, unit: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if quiet || n < 2 || !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(n as u64);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-        "{{spinner}} {what} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{per_sec}}, eta {{eta}}"
-    )) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    bar
 }
 
 #[cfg(test)]

@@ -28,7 +28,7 @@ use schema::{keys_of_kind, FileScenario, KNOWN_KEYS};
 use crate::sim::{Problem, SimOptions};
 
 /// The paper's example, shipped as `assets/scenarios/paper.toml`.
-pub const PAPER_TOML: &str = include_str!("../../assets/scenarios/paper.toml");
+pub const PAPER_TOML: &str = include_str!("../../../assets/scenarios/paper.toml");
 
 /// The scenarios shipped in `assets/scenarios`, embedded in the binary:
 /// (name, TOML text). [`Scenario::shipped`] loads one by name.
@@ -36,40 +36,40 @@ pub const SHIPPED: [(&str, &str); 11] = [
     ("paper", PAPER_TOML),
     (
         "intermittent",
-        include_str!("../../assets/scenarios/intermittent.toml"),
+        include_str!("../../../assets/scenarios/intermittent.toml"),
     ),
     (
         "sliding",
-        include_str!("../../assets/scenarios/sliding.toml"),
+        include_str!("../../../assets/scenarios/sliding.toml"),
     ),
     (
         "aperiodic",
-        include_str!("../../assets/scenarios/aperiodic.toml"),
+        include_str!("../../../assets/scenarios/aperiodic.toml"),
     ),
     (
         "theorem-fails",
-        include_str!("../../assets/scenarios/theorem-fails.toml"),
+        include_str!("../../../assets/scenarios/theorem-fails.toml"),
     ),
     (
         "printed-only",
-        include_str!("../../assets/scenarios/printed-only.toml"),
+        include_str!("../../../assets/scenarios/printed-only.toml"),
     ),
-    ("disc", include_str!("../../assets/scenarios/disc.toml")),
+    ("disc", include_str!("../../../assets/scenarios/disc.toml")),
     (
         "figure-eight",
-        include_str!("../../assets/scenarios/figure-eight.toml"),
+        include_str!("../../../assets/scenarios/figure-eight.toml"),
     ),
     (
         "continuous",
-        include_str!("../../assets/scenarios/continuous.toml"),
+        include_str!("../../../assets/scenarios/continuous.toml"),
     ),
     (
         "gritsbot",
-        include_str!("../../assets/scenarios/gritsbot.toml"),
+        include_str!("../../../assets/scenarios/gritsbot.toml"),
     ),
     (
         "turtlebot3",
-        include_str!("../../assets/scenarios/turtlebot3.toml"),
+        include_str!("../../../assets/scenarios/turtlebot3.toml"),
     ),
 ];
 
@@ -146,7 +146,7 @@ impl Scenario {
     /// The paper's example (θ(0) = 0, an assumption: the paper gives none).
     ///
     /// ```
-    /// let s = intertrack::scenario::Scenario::paper();
+    /// let s = intertrack_core::scenario::Scenario::paper();
     /// assert_eq!(s.problem.robot.d, 0.2);
     /// assert_eq!(s.problem.controller.rho, 9.8);
     /// ```
@@ -161,7 +161,7 @@ impl Scenario {
     /// One of the [`SHIPPED`] scenarios by name, with `--set` overrides.
     ///
     /// ```
-    /// use intertrack::scenario::Scenario;
+    /// use intertrack_core::scenario::Scenario;
     /// let s = Scenario::shipped("gritsbot", &["t_end=5"]).unwrap();
     /// assert!(s.problem.actuators.is_some());
     /// assert!(Scenario::shipped("nope", &[]).is_err());
@@ -260,7 +260,7 @@ impl Scenario {
 /// the text again. Overrides obey exactly the rules of `--set`.
 ///
 /// ```
-/// use intertrack::scenario::{Scenario, Template, PAPER_TOML};
+/// use intertrack_core::scenario::{Scenario, Template, PAPER_TOML};
 /// let base = Template::parse(PAPER_TOML, "paper.toml", &["theta0=2".into()]).unwrap();
 /// let cell = base.instantiate(&["rho=12".into()]).unwrap();
 /// let direct = Scenario::from_toml_str(PAPER_TOML, "paper.toml", &["theta0=2".into(), "rho=12".into()]).unwrap();
@@ -367,9 +367,9 @@ impl Template {
 /// The dotted key a `--set` key stands for (aliases resolved), if known.
 ///
 /// ```
-/// assert_eq!(intertrack::scenario::resolve_key("rho"), Some("controller.rho"));
-/// assert_eq!(intertrack::scenario::resolve_key("schedule.width"), Some("schedule.width"));
-/// assert_eq!(intertrack::scenario::resolve_key("nope"), None);
+/// assert_eq!(intertrack_core::scenario::resolve_key("rho"), Some("controller.rho"));
+/// assert_eq!(intertrack_core::scenario::resolve_key("schedule.width"), Some("schedule.width"));
+/// assert_eq!(intertrack_core::scenario::resolve_key("nope"), None);
 /// ```
 pub fn resolve_key(key: &str) -> Option<&'static str> {
     let dotted = ALIASES

@@ -9,7 +9,7 @@ use glam::DVec2 as Vec2;
 /// A reference trajectory for the tracked point P.
 ///
 /// ```
-/// use intertrack::sim::Reference;
+/// use intertrack_core::sim::Reference;
 /// let p = Reference::PaperCircle;
 /// assert_eq!(p.position(0.0).x, 0.0);
 /// assert!((p.v_max() - 0.1).abs() < 1e-15);

@@ -236,9 +236,9 @@ const CHUNK: usize = 1024;
 /// any (after an error the rest of the rows are dropped).
 ///
 /// ```
-/// use intertrack::output::{csv, stream_csv};
-/// use intertrack::scenario::Scenario;
-/// use intertrack::sim::{simulate, simulate_into};
+/// use intertrack_core::output::{csv, stream_csv};
+/// use intertrack_core::scenario::Scenario;
+/// use intertrack_core::sim::{simulate, simulate_into};
 ///
 /// let s = Scenario::paper();
 /// let mut bytes = Vec::new();

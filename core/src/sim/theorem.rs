@@ -14,8 +14,8 @@ use super::model::{Problem, SwitchingSet};
 /// The two readings of condition (3.3) and what follows from them.
 ///
 /// ```
-/// use intertrack::scenario::Scenario;
-/// use intertrack::sim::TheoremCheck;
+/// use intertrack_core::scenario::Scenario;
+/// use intertrack_core::sim::TheoremCheck;
 /// let scenario = Scenario::paper();
 /// let check = TheoremCheck::evaluate(&scenario.problem);
 /// assert!(check.printed_holds && check.proof_holds);

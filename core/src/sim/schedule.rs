@@ -9,7 +9,7 @@ use super::splitmix::splitmix64;
 /// How the control widths Δ_k are chosen.
 ///
 /// ```
-/// use intertrack::sim::Schedule;
+/// use intertrack_core::sim::Schedule;
 /// let s = Schedule::Periodic { period: 0.1, width: 0.07 };
 /// assert_eq!(s.width(5), 0.07);
 /// assert_eq!(s.on_end(2), 2.0 * 0.1 + 0.07);

@@ -211,7 +211,7 @@ pub use crate::jobs::Progress;
 /// so that the results agree with `numpy.percentile(x, 100·q)` to the bit.
 ///
 /// ```
-/// use intertrack::montecarlo::percentile;
+/// use intertrack_core::montecarlo::percentile;
 /// // By numpy's rule: (n − 1)q = 0.15, 1.5, 2.85 → 1.15, 2.5, 3.85.
 /// let x = [1.0, 2.0, 3.0, 4.0];
 /// assert!((percentile(&x, 0.05) - 1.15).abs() < 1e-15);
