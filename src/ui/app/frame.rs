@@ -229,25 +229,7 @@ impl App {
         // The last frame's present ends before this frame takes a texture.
         gpu.presenter.wait();
         stages.mark("wait");
-        let surface_texture = match gpu.surface.get_current_texture() {
-            wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
-            wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
-                // Draw this frame; reconfigure before the next one (never
-                // while holding the texture).
-                gpu.needs_configure = true;
-                Some(t)
-            }
-            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
-                // (No present is in flight: waited for above.)
-                gpu.surface.configure(&gpu.device, &gpu.config);
-                gpu.window.request_redraw();
-                None
-            }
-            _ => {
-                gpu.window.request_redraw();
-                None
-            }
-        };
+        let surface_texture = acquire(gpu);
         let surface_view = surface_texture.as_ref().map(|t| {
             t.texture
                 .create_view(&wgpu::TextureViewDescriptor::default())
@@ -338,25 +320,55 @@ impl App {
         }
         stages.mark("present");
         if let (Some(target), Some(path)) = (shot_target, self.pending_window_shot.take()) {
-            let result = read_texture_rgba(&gpu.device, &gpu.queue, &target)
-                .map_err(|e| e.to_string())
-                .and_then(|img| encode::write_png(&path, &img).map_err(|e| e.to_string()));
-            match result {
-                Ok(()) => {
-                    self.model.status = format!("saved {}", path.display());
-                    if self.exit_after_shot {
-                        eprintln!("intertrack gui: saved the window to {}", path.display());
-                    }
+            self.save_window_shot(gpu, &target, &path);
+        }
+        Ok(())
+    }
+
+    /// Reads the window's last frame back and saves it as PNG; a failure is
+    /// fatal for `--screenshot` (the run was asked to leave that file).
+    fn save_window_shot(&mut self, gpu: &Gpu, target: &ColorTarget, path: &std::path::Path) {
+        let result = read_texture_rgba(&gpu.device, &gpu.queue, target)
+            .map_err(|e| e.to_string())
+            .and_then(|img| encode::write_png(path, &img).map_err(|e| e.to_string()));
+        match result {
+            Ok(()) => {
+                self.model.status = format!("saved {}", path.display());
+                if self.exit_after_shot {
+                    eprintln!("intertrack gui: saved the window to {}", path.display());
                 }
-                Err(e) => {
-                    let msg = format!("screenshot {}: {e}", path.display());
-                    self.model.status = format!("error: {msg}");
-                    if self.exit_after_shot {
-                        self.fatal = Some(UiError::Capture(msg));
-                    }
+            }
+            Err(e) => {
+                let msg = format!("screenshot {}: {e}", path.display());
+                self.model.status = format!("error: {msg}");
+                if self.exit_after_shot {
+                    self.fatal = Some(UiError::Capture(msg));
                 }
             }
         }
-        Ok(())
+    }
+}
+
+/// The surface's next texture, or `None` when this frame cannot be shown
+/// (lost, outdated: configured again and another frame asked for).
+fn acquire(gpu: &mut Gpu) -> Option<wgpu::SurfaceTexture> {
+    match gpu.surface.get_current_texture() {
+        wgpu::CurrentSurfaceTexture::Success(t) => Some(t),
+        wgpu::CurrentSurfaceTexture::Suboptimal(t) => {
+            // Draw this frame; reconfigure before the next one (never
+            // while holding the texture).
+            gpu.needs_configure = true;
+            Some(t)
+        }
+        wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+            // (No present is in flight: the caller waited for it.)
+            gpu.surface.configure(&gpu.device, &gpu.config);
+            gpu.window.request_redraw();
+            None
+        }
+        _ => {
+            gpu.window.request_redraw();
+            None
+        }
     }
 }
