@@ -76,6 +76,41 @@ pub const SHIPPED: [(&str, &str); 11] = [
 /// Path of the default scenario, relative to the repository root.
 pub const DEFAULT_SCENARIO: &str = "assets/scenarios/paper.toml";
 
+/// Largest scenario text read or parsed (1 MiB): a scenario is a few
+/// hundred bytes; the bound keeps a huge or endless file (`/dev/zero`) from
+/// being read and parsed whole.
+pub const MAX_SCENARIO_BYTES: usize = 1 << 20;
+
+/// Most widths in a `list` schedule (it repeats: list one cycle).
+pub const MAX_LIST_WIDTHS: usize = 10_000;
+
+/// Reads a scenario file of at most [`MAX_SCENARIO_BYTES`], reading no
+/// more than one byte past the bound.
+fn read_scenario(path: &Path) -> Result<String, ScenarioError> {
+    use std::io::Read;
+    let io = |source| ScenarioError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::open(path).map_err(io)?;
+    let mut text = String::new();
+    file.take(MAX_SCENARIO_BYTES as u64 + 1)
+        .read_to_string(&mut text)
+        .map_err(io)?;
+    check_size(&text, &path.display().to_string())?;
+    Ok(text)
+}
+
+/// Refuses a scenario text over [`MAX_SCENARIO_BYTES`].
+fn check_size(text: &str, origin: &str) -> Result<(), ScenarioError> {
+    if text.len() > MAX_SCENARIO_BYTES {
+        return Err(ScenarioError::TooLarge {
+            origin: origin.to_string(),
+        });
+    }
+    Ok(())
+}
+
 /// A validated experiment: the problem and the run settings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
@@ -111,6 +146,12 @@ pub enum ScenarioError {
         column: usize,
         /// What is wrong.
         message: String,
+    },
+    /// The scenario text is longer than [`MAX_SCENARIO_BYTES`].
+    #[error("{origin}: the scenario is more than {MAX_SCENARIO_BYTES} bytes (1 MiB), the most read; a scenario is a few hundred bytes (a list schedule lists at most {MAX_LIST_WIDTHS} widths)")]
+    TooLarge {
+        /// File name (or `<built-in>`).
+        origin: String,
     },
     /// A value breaks a rule of the model.
     #[error("{origin}: invalid {key} = {value}: {rule}")]
@@ -180,10 +221,7 @@ impl Scenario {
 
     /// Loads a scenario file and applies `--set` overrides.
     pub fn load(path: &Path, sets: &[String]) -> Result<Scenario, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_scenario(path)?;
         Scenario::from_toml_str(&text, &path.display().to_string(), sets)
     }
 
@@ -193,6 +231,7 @@ impl Scenario {
         origin: &str,
         sets: &[String],
     ) -> Result<Scenario, ScenarioError> {
+        check_size(text, origin)?;
         let parse_error = |e: toml::de::Error| {
             let (line, column) = e
                 .span()
@@ -300,10 +339,7 @@ impl Template {
 
     /// Loads a scenario file as a template.
     pub fn load(path: &Path, sets: &[String]) -> Result<Template, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = read_scenario(path)?;
         Template::parse(&text, &path.display().to_string(), sets)
     }
 
@@ -635,6 +671,28 @@ mod tests {
             e.contains("simulation.t_end") && e.contains("must be ≤ 1e6 s"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn lists_and_texts_have_bounds() {
+        let list = |n: usize| {
+            let widths = vec!["0.05"; n].join(",");
+            paper(&["schedule.kind=list", &format!("schedule.widths=[{widths}]")])
+        };
+        assert!(list(MAX_LIST_WIDTHS).is_ok());
+        let e = list(MAX_LIST_WIDTHS + 1).unwrap_err().to_string();
+        assert!(
+            e.contains("schedule.widths = a list of 10001 widths: at most 10000"),
+            "{e}"
+        );
+        let text = format!(
+            "{PAPER_TOML}
+#{}
+",
+            "x".repeat(MAX_SCENARIO_BYTES)
+        );
+        let e = Scenario::from_toml_str(&text, "big.toml", &[]).unwrap_err();
+        assert!(matches!(e, ScenarioError::TooLarge { .. }), "{e}");
     }
 
     #[test]

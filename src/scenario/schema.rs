@@ -488,6 +488,16 @@ impl FileScenario {
                 if widths.is_empty() {
                     return Err(c.fail("schedule.widths", "[]", "must list at least one width"));
                 }
+                if widths.len() > super::MAX_LIST_WIDTHS {
+                    return Err(c.fail(
+                        "schedule.widths",
+                        format!("a list of {} widths", widths.len()),
+                        format!(
+                            "at most {} widths are allowed (the list repeats: list one cycle)",
+                            super::MAX_LIST_WIDTHS
+                        ),
+                    ));
+                }
                 for (i, &w) in widths.iter().enumerate() {
                     in_period(&format!("schedule.widths[{i}]"), w)?;
                 }
