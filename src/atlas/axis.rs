@@ -88,12 +88,7 @@ impl Axis {
         if i + 1 == self.n {
             return self.hi;
         }
-        let s = i as f64 / (self.n - 1) as f64;
-        if self.log {
-            self.lo * (self.hi / self.lo).powf(s)
-        } else {
-            self.lo + (self.hi - self.lo) * s
-        }
+        self.at_fraction(i as f64 / (self.n - 1) as f64)
     }
 
     /// All values in order.
@@ -103,11 +98,30 @@ impl Axis {
 
     /// The value at a fractional position `s` ∈ [0, 1] along the axis (in
     /// its own scale); used for fine grids (the theorem boundary).
+    ///
+    /// Where the span itself is not a finite number — HI/LO overflows on a
+    /// log axis (`1e-300:1e10`, or a subnormal LO such as `4.9e-324:1`), or
+    /// HI − LO on a linear one (`-1e308:1e308`) — the value is computed in
+    /// log space, exp(ln LO + s·(ln HI − ln LO)), or as LO·(1 − s) + HI·s,
+    /// so every value is finite and between LO and HI. Elsewhere the
+    /// formula is LO·(HI/LO)^s or LO + (HI − LO)·s, as it always was (the
+    /// same values to the bit).
     pub fn at_fraction(&self, s: f64) -> f64 {
         if self.log {
-            self.lo * (self.hi / self.lo).powf(s)
+            let ratio = self.hi / self.lo;
+            if ratio.is_finite() && self.lo.is_normal() {
+                self.lo * ratio.powf(s)
+            } else {
+                let (a, b) = (self.lo.ln(), self.hi.ln());
+                (a + (b - a) * s).exp()
+            }
         } else {
-            self.lo + (self.hi - self.lo) * s
+            let span = self.hi - self.lo;
+            if span.is_finite() {
+                self.lo + span * s
+            } else {
+                self.lo * (1.0 - s) + self.hi * s
+            }
         }
     }
 
@@ -137,6 +151,36 @@ mod tests {
         assert!(rule("period=0:1:2.5", false).contains("whole number"));
         assert!(rule("period=0:1:3", true).contains("LO > 0"));
         assert!(rule("period=0:1", false).contains("three fields"));
+    }
+
+    #[test]
+    fn spans_that_overflow_give_finite_values_in_order() {
+        for (spec, log, middle) in [
+            // HI/LO = 1e310 overflows: the middle is the geometric mean.
+            ("k1=1e-300:1e10:3", true, 1e-145),
+            // A subnormal LO: 1/LO overflows too.
+            (
+                "k1=4.9e-324:1:3",
+                true,
+                (f64::from_bits(1).ln() / 2.0).exp(),
+            ),
+            // HI − LO overflows on a linear axis.
+            ("x0=-1e308:1e308:3", false, 0.0),
+        ] {
+            let a = Axis::parse("--x", spec, log).unwrap();
+            let v = a.values();
+            assert!(v.iter().all(|x| x.is_finite()), "{spec}: {v:?}");
+            assert!(v.windows(2).all(|w| w[0] < w[1]), "{spec}: {v:?}");
+            assert_eq!((v[0], v[2]), (a.lo, a.hi), "{spec}");
+            let tol = 1e-13 * middle.abs();
+            assert!(
+                (v[1] - middle).abs() <= tol,
+                "{spec}: {} not {middle}",
+                v[1]
+            );
+            let f = a.at_fraction(0.25);
+            assert!(f.is_finite() && v[0] < f && f < v[1], "{spec}: {f}");
+        }
     }
 
     #[test]
