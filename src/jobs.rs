@@ -42,8 +42,26 @@ impl Progress {
     }
 }
 
+/// How many workers a batch of `items` gets when `requested` were asked
+/// for (0: one per core): never more than the items, nor than the cores —
+/// more would only cost a thread (and its stack) each, since the results
+/// do not depend on the count. At least 1.
+///
+/// ```
+/// use intertrack::jobs::workers;
+/// let cores = std::thread::available_parallelism().map_or(1, usize::from);
+/// assert_eq!(workers(100_000, 3), 3.min(cores));
+/// assert_eq!(workers(0, 1_000_000), cores);
+/// assert_eq!(workers(1, 0), 1);
+/// ```
+pub fn workers(requested: usize, items: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let wanted = if requested == 0 { cores } else { requested };
+    wanted.min(cores).min(items).max(1)
+}
+
 /// A pool of `threads` workers (0: one per core); the error says why the
-/// threads could not be started.
+/// threads could not be started. Batches size it with [`workers`].
 pub fn pool(threads: usize) -> Result<rayon::ThreadPool, String> {
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)

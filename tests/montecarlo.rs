@@ -264,3 +264,44 @@ fn without_noise_every_run_is_the_single_run_and_a_note_says_so() {
         assert_eq!([row[1], row[2], row[3], row[4]], [e, e, e, e]);
     }
 }
+
+/// A study whose exact percentiles would keep more than the bound is
+/// refused before any run, with the estimate (before: 100 000 000 runs
+/// grew to 5 GB in a minute, or aborted with "memory allocation of
+/// 11200000000 bytes failed" and a backtrace).
+#[test]
+fn a_study_too_large_to_keep_is_refused_up_front_with_the_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("mc.csv");
+    let started = std::time::Instant::now();
+    let o = montecarlo(&["--runs", "100000000", "--out", out.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(started.elapsed().as_secs() < 20, "not refused up front");
+    for says in [
+        "--runs 100000000",
+        "2001 samples",
+        "100000000 × (2001 × 8 + 24) bytes ≈ 1.5 TiB",
+        "more than the 2.0 GiB allowed",
+    ] {
+        assert!(err.contains(says), "`{err}` does not say `{says}`");
+    }
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+}
+
+/// `--threads` far above the runs is capped (before: one thread each).
+#[test]
+fn threads_above_the_runs_are_capped_and_change_no_byte() {
+    let one = montecarlo(&["--runs", "3", "--t-end", "1", "--threads", "1", "-q"]);
+    let many = montecarlo(&["--runs", "3", "--t-end", "1", "--threads", "100000", "-q"]);
+    assert!(
+        one.status.success() && many.status.success(),
+        "{}",
+        stderr(&many)
+    );
+    assert!(
+        one.stdout == many.stdout,
+        "the thread count changed the bands"
+    );
+}

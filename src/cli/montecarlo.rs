@@ -20,7 +20,10 @@ pub const MONTECARLO_HEADER: &str = "t,err_p5,err_p50,err_p95,err_max,inside_fra
 pub(super) struct MonteCarloArgs {
     #[command(flatten)]
     pub(super) scenario: ScenarioArgs,
-    /// Number of runs N ≥ 1; run i uses the noise seed S + i.
+    /// Number of runs N ≥ 1; run i uses the noise seed S + i. The exact
+    /// percentiles keep |ẽ| of every run at every sample, N × (8 × samples
+    /// plus 24) bytes: at most 2 GiB (133 949 runs of 2 001 samples); more
+    /// is refused before any run.
     #[arg(long, value_name = "N")]
     pub(super) runs: usize,
     /// Base noise seed S (default: the scenario's digital.seed).
@@ -35,7 +38,8 @@ pub(super) struct MonteCarloArgs {
     /// Write the summary as JSON to FILE (or - for stdout) instead of text to stderr.
     #[arg(long, value_name = "FILE|-")]
     pub(super) json: Option<Destination>,
-    /// Worker threads (default: one per core). Results do not depend on it.
+    /// Worker threads (default: one per core), capped at the number of runs
+    /// and of cores: more would not help. Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub(super) threads: Option<usize>,
     /// No progress bar, no note and no summary.
@@ -67,7 +71,7 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
         base_seed: args.seed.unwrap_or(digital.seed),
         threads: args.threads.unwrap_or(0),
     };
-    montecarlo::check(problem, &config).map_err(input)?;
+    montecarlo::check(problem, &scenario.options, &config).map_err(input)?;
     output::one_stdout(&[("--out", Some(&args.out)), ("--json", args.json.as_ref())])?;
     for d in std::iter::once(&args.out).chain(&args.json) {
         d.check()?;

@@ -4,13 +4,27 @@
 //! problem with `digital.seed = S + i`. Each run keeps only what the bands
 //! need: the *true* |ẽ| and whether it is in the switching set, at every
 //! output sample ([`ErrorTrace`], a [`SampleSink`]); no trajectories. The
-//! runs go to every core (rayon) and come back in index order, so the bands
-//! and the summary do not depend on the thread count or the scheduling.
+//! runs go to every core (rayon) and are folded in as they end; every
+//! statistic is of sorted values and the failures are listed in index
+//! order, so the bands and the summary do not depend on the thread count
+//! or the scheduling.
 //!
 //! Bands: at each sample time, the 5th, 50th and 95th percentiles of |ẽ|
 //! over the runs that finished ([`percentile`]: linear interpolation between
 //! order statistics, numpy's default rule), its maximum, and the fraction of
 //! runs in the set. No I/O here: the CLI and the app format the results.
+//!
+//! Memory: each run's trace is folded into the study ([`Study`]) as the run
+//! ends, and dropped. An
+//! exact percentile needs every value, so the study keeps one f64 per
+//! finished run and sample (sample-major, so each band sorts in place) and
+//! the three summary times of each finished run; the in-set fraction is a
+//! count per sample. That is [`estimate_bytes`]; a study over
+//! [`MAX_STUDY_BYTES`] is refused before any run ([`check`]), and the
+//! memory is reserved up front, so a failed allocation is an error, not an
+//! abort. Failures keep their message each (O(failed runs)).
+
+use std::sync::{Mutex, PoisonError};
 
 use rayon::prelude::*;
 
@@ -33,6 +47,28 @@ pub enum MonteCarloError {
         /// The number of runs.
         runs: usize,
     },
+    /// The bands would keep more than [`MAX_STUDY_BYTES`].
+    #[error("--runs {runs}: the bands keep |ẽ| of every run at each of its {samples} samples: {runs} × ({samples} × 8 + {PER_RUN_BYTES}) bytes ≈ {}, more than the {} allowed; use fewer runs, a larger --sample-dt or a shorter t_end", human_bytes(*.bytes), human_bytes(MAX_STUDY_BYTES))]
+    TooLarge {
+        /// N.
+        runs: usize,
+        /// Output samples per run.
+        samples: u64,
+        /// [`estimate_bytes`].
+        bytes: u64,
+    },
+    /// The memory for the bands could not be reserved.
+    #[error("cannot reserve {} for the bands of {runs} runs × {samples} samples: {reason}", human_bytes(*.bytes))]
+    OutOfMemory {
+        /// N.
+        runs: usize,
+        /// Output samples per run.
+        samples: u64,
+        /// [`estimate_bytes`].
+        bytes: u64,
+        /// The allocator's message.
+        reason: String,
+    },
     /// The thread pool could not be built.
     #[error("cannot start the worker threads: {0}")]
     Threads(String),
@@ -46,6 +82,47 @@ pub enum MonteCarloError {
         /// Why it failed.
         reason: String,
     },
+}
+
+/// Most bytes a study may keep ([`estimate_bytes`]): 2 GiB, e.g. 134 000
+/// runs of 2 001 samples (20 s at 0.01 s).
+pub const MAX_STUDY_BYTES: u64 = 2 << 30;
+
+/// Bytes kept per finished run besides its samples: its first-entry time,
+/// settling time and saturated fraction (for the summary's percentiles).
+pub const PER_RUN_BYTES: u64 = 24;
+
+/// What a study of `runs` runs keeps: runs × (samples × 8 + [`PER_RUN_BYTES`])
+/// bytes (saturating), the values every exact percentile needs.
+///
+/// ```
+/// use intertrack::montecarlo::estimate_bytes;
+/// use intertrack::sim::SimOptions;
+/// // 20 s at 0.01 s: 2001 samples.
+/// assert_eq!(estimate_bytes(&SimOptions::default(), 1000), 1000 * (2001 * 8 + 24));
+/// ```
+pub fn estimate_bytes(opts: &SimOptions, runs: usize) -> u64 {
+    opts.sample_count()
+        .saturating_mul(8)
+        .saturating_add(PER_RUN_BYTES)
+        .saturating_mul(runs as u64)
+}
+
+/// `bytes` in the largest binary unit that keeps it ≥ 1 (`1.5 TiB`,
+/// `2.0 GiB`).
+fn human_bytes(bytes: u64) -> String {
+    const UNITS: [&str; 6] = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB"];
+    let mut v = bytes as f64;
+    let mut unit = 0;
+    while v >= 1024.0 && unit + 1 < UNITS.len() {
+        v /= 1024.0;
+        unit += 1;
+    }
+    if unit == 0 {
+        format!("{bytes} bytes")
+    } else {
+        format!("{v:.1} {}", UNITS[unit])
+    }
 }
 
 /// The settings of a study.
@@ -236,8 +313,8 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Checks the study's input before any run: N ≥ 1, a digital controller,
-/// S + N − 1 representable.
-pub fn check(problem: &Problem, config: &Config) -> Result<(), MonteCarloError> {
+/// S + N − 1 representable, at most [`MAX_STUDY_BYTES`] kept.
+pub fn check(problem: &Problem, opts: &SimOptions, config: &Config) -> Result<(), MonteCarloError> {
     if config.runs == 0 {
         return Err(MonteCarloError::NoRuns);
     }
@@ -252,6 +329,14 @@ pub fn check(problem: &Problem, config: &Config) -> Result<(), MonteCarloError> 
         return Err(MonteCarloError::SeedOverflow {
             seed: config.base_seed,
             runs: config.runs,
+        });
+    }
+    let bytes = estimate_bytes(opts, config.runs);
+    if bytes > MAX_STUDY_BYTES {
+        return Err(MonteCarloError::TooLarge {
+            runs: config.runs,
+            samples: opts.sample_count(),
+            bytes,
         });
     }
     Ok(())
@@ -283,99 +368,212 @@ pub fn run_one(problem: &Problem, opts: &SimOptions, seed: u64) -> RunResult {
     RunResult { seed, outcome }
 }
 
-/// Runs the study on `config.threads` workers and reduces it to bands and a
-/// summary. Returns `Ok(None)` when `progress` was cancelled.
+/// Runs the study on `config.threads` workers (never more than the runs or
+/// the cores) and reduces it to bands and a summary: each run's trace is
+/// folded into one [`Study`] as soon as the run ends and dropped, so only
+/// one trace per worker is held besides what the study keeps. The study is
+/// the same whatever the order the runs end in. Returns `Ok(None)` when
+/// `progress` was cancelled.
 pub fn run(
     problem: &Problem,
     opts: &SimOptions,
     config: &Config,
     progress: &Progress,
 ) -> Result<Option<MonteCarlo>, MonteCarloError> {
-    check(problem, config)?;
-    let pool = crate::jobs::pool(config.threads).map_err(MonteCarloError::Threads)?;
-    let results: Vec<Option<RunResult>> = pool.install(|| {
+    check(problem, opts, config)?;
+    let workers = crate::jobs::workers(config.threads, config.runs);
+    let pool = crate::jobs::pool(workers).map_err(MonteCarloError::Threads)?;
+    let study = Mutex::new(Study::new(opts, config)?);
+    pool.install(|| {
         (0..config.runs)
             .into_par_iter()
             .with_max_len(4)
-            .map(|i| {
+            .for_each(|i| {
                 if progress.cancelled() {
-                    return None;
+                    return;
                 }
                 let r = run_one(problem, opts, config.base_seed + i as u64);
+                study
+                    .lock()
+                    .unwrap_or_else(PoisonError::into_inner)
+                    .add(i, r);
                 progress.finished_one();
-                Some(r)
             })
-            .collect()
     });
-    let Some(results) = results.into_iter().collect::<Option<Vec<_>>>() else {
+    let study = study.into_inner().unwrap_or_else(PoisonError::into_inner);
+    if study.added < config.runs {
         return Ok(None);
-    };
-    reduce(opts, config, &results).map(Some)
+    }
+    study.finish().map(Some)
 }
 
-/// Bands and summary of the runs `results` (in index order).
+/// Bands and summary of the runs `results` (in index order): a [`Study`]
+/// fed with every result.
 pub fn reduce(
     opts: &SimOptions,
     config: &Config,
     results: &[RunResult],
 ) -> Result<MonteCarlo, MonteCarloError> {
-    let mut failures = Vec::new();
-    let mut traces = Vec::with_capacity(results.len());
-    for (i, r) in results.iter().enumerate() {
-        match &r.outcome {
-            Ok(t) => traces.push(t),
-            Err(reason) => failures.push(Failure {
-                run: i,
-                seed: r.seed,
-                reason: reason.clone(),
-            }),
-        }
-    }
-    if traces.is_empty() {
-        let first = failures.first();
-        return Err(MonteCarloError::AllFailed {
+    let mut study = Study::new(
+        opts,
+        &Config {
             runs: results.len(),
-            seed: first.map_or(config.base_seed, |f| f.seed),
-            reason: first.map_or_else(String::new, |f| f.reason.clone()),
-        });
+            ..*config
+        },
+    )?;
+    for (i, r) in results.iter().enumerate() {
+        study.add(i, r.clone());
     }
-    let n = traces
-        .iter()
-        .map(|t| t.trace.error.len())
-        .min()
-        .unwrap_or(0);
-    let mut bands = Bands::default();
-    let mut column = vec![0.0; traces.len()];
-    for s in 0..n {
-        let mut inside = 0usize;
-        for (c, t) in column.iter_mut().zip(&traces) {
-            *c = t.trace.error[s];
-            inside += usize::from(t.trace.inside[s]);
+    study.finish()
+}
+
+/// A study being reduced: the runs are added one by one, in any order, each
+/// trace folded in and dropped. Keeps what the exact percentiles need (see
+/// the module's notes on memory), nothing per run beyond that.
+#[derive(Debug)]
+pub struct Study {
+    sample_dt: f64,
+    base_seed: u64,
+    /// Samples per run (the stride of `values`).
+    stride: usize,
+    /// |ẽ| of the finished runs, run after run (in the order they ended:
+    /// each band is sorted before use), `stride` values each (a shorter run
+    /// padded with zeros, past the bands' end).
+    values: Vec<f64>,
+    /// Finished runs in the set, per sample.
+    inside: Vec<usize>,
+    /// Fewest samples of a finished run (the bands stop there).
+    samples: Option<usize>,
+    added: usize,
+    finished: usize,
+    entries: Vec<f64>,
+    settlings: Vec<f64>,
+    saturated: Vec<f64>,
+    failures: Vec<Failure>,
+}
+
+/// Columns gathered at once when the bands are taken: the values of one run
+/// for 8 consecutive samples share a cache line.
+const BLOCK: usize = 8;
+
+impl Study {
+    /// An empty study of `config.runs` runs, its memory reserved (an error,
+    /// not an abort, when the allocator refuses; the pages are only touched
+    /// as the runs come in).
+    pub fn new(opts: &SimOptions, config: &Config) -> Result<Study, MonteCarloError> {
+        let runs = config.runs;
+        let samples = opts.sample_count();
+        let oom = |reason: String| MonteCarloError::OutOfMemory {
+            runs,
+            samples,
+            bytes: estimate_bytes(opts, runs),
+            reason,
+        };
+        let stride = usize::try_from(samples).map_err(|e| oom(e.to_string()))?;
+        let total = stride
+            .checked_mul(runs)
+            .ok_or_else(|| oom("more values than the address space holds".into()))?;
+        let mut values = Vec::new();
+        values
+            .try_reserve_exact(total)
+            .map_err(|e| oom(e.to_string()))?;
+        let reserved = |v: &mut Vec<f64>| v.try_reserve_exact(runs).map_err(|e| oom(e.to_string()));
+        let (mut entries, mut settlings, mut saturated) = (Vec::new(), Vec::new(), Vec::new());
+        reserved(&mut entries)?;
+        reserved(&mut settlings)?;
+        reserved(&mut saturated)?;
+        Ok(Study {
+            sample_dt: opts.sample_dt,
+            base_seed: config.base_seed,
+            stride,
+            values,
+            inside: vec![0; stride],
+            samples: None,
+            added: 0,
+            finished: 0,
+            entries,
+            settlings,
+            saturated,
+            failures: Vec::new(),
+        })
+    }
+
+    /// Folds in run `run` (the runs may come in any order; each once).
+    pub fn add(&mut self, run: usize, r: RunResult) {
+        self.added += 1;
+        let t = match r.outcome {
+            Ok(t) => t,
+            Err(reason) => {
+                self.failures.push(Failure {
+                    run,
+                    seed: r.seed,
+                    reason,
+                });
+                return;
+            }
+        };
+        self.finished += 1;
+        // A run has at most sample_count() samples (the integrator's
+        // output stops there).
+        let len = t.trace.error.len().min(self.stride);
+        self.samples = Some(self.samples.map_or(len, |n| n.min(len)));
+        self.values.extend_from_slice(&t.trace.error[..len]);
+        self.values.resize(self.finished * self.stride, 0.0);
+        for (count, &inside) in self.inside.iter_mut().zip(&t.trace.inside[..len]) {
+            *count += usize::from(inside);
         }
-        column.sort_by(f64::total_cmp);
-        bands.t.push(s as f64 * opts.sample_dt);
-        bands.p5.push(percentile(&column, 0.05));
-        bands.p50.push(percentile(&column, 0.5));
-        bands.p95.push(percentile(&column, 0.95));
-        bands.max.push(column[column.len() - 1]);
-        bands
-            .inside_fraction
-            .push(inside as f64 / traces.len() as f64);
+        self.entries.extend(t.first_entry);
+        self.settlings.extend(t.settling_time);
+        self.saturated.push(t.saturated_fraction);
     }
-    let entries: Vec<f64> = traces.iter().filter_map(|t| t.first_entry).collect();
-    let settlings: Vec<f64> = traces.iter().filter_map(|t| t.settling_time).collect();
-    let summary = Summary {
-        runs: results.len(),
-        base_seed: config.base_seed,
-        finished: traces.len(),
-        entered: entries.len(),
-        settled: settlings.len(),
-        first_entry: Percentiles::of(entries),
-        settling_time: Percentiles::of(settlings),
-        saturated_fraction: Percentiles::of(traces.iter().map(|t| t.saturated_fraction).collect()),
-        failures,
-    };
-    Ok(MonteCarlo { bands, summary })
+
+    /// The bands and the summary (an error when every run failed).
+    pub fn finish(mut self) -> Result<MonteCarlo, MonteCarloError> {
+        self.failures.sort_by_key(|f| f.run);
+        if self.finished == 0 {
+            let first = self.failures.first();
+            return Err(MonteCarloError::AllFailed {
+                runs: self.added,
+                seed: first.map_or(self.base_seed, |f| f.seed),
+                reason: first.map_or_else(String::new, |f| f.reason.clone()),
+            });
+        }
+        let n = self.samples.unwrap_or(0);
+        let mut bands = Bands::default();
+        let mut columns = vec![vec![0.0; self.finished]; BLOCK.min(n)];
+        for first in (0..n).step_by(BLOCK) {
+            let width = BLOCK.min(n - first);
+            for (k, run) in self.values.chunks_exact(self.stride).enumerate() {
+                for (c, &v) in columns.iter_mut().zip(&run[first..first + width]) {
+                    c[k] = v;
+                }
+            }
+            for (j, column) in columns.iter_mut().take(width).enumerate() {
+                let s = first + j;
+                column.sort_by(f64::total_cmp);
+                bands.t.push(s as f64 * self.sample_dt);
+                bands.p5.push(percentile(column, 0.05));
+                bands.p50.push(percentile(column, 0.5));
+                bands.p95.push(percentile(column, 0.95));
+                bands.max.push(column[column.len() - 1]);
+                bands
+                    .inside_fraction
+                    .push(self.inside[s] as f64 / self.finished as f64);
+            }
+        }
+        let summary = Summary {
+            runs: self.added,
+            base_seed: self.base_seed,
+            finished: self.finished,
+            entered: self.entries.len(),
+            settled: self.settlings.len(),
+            first_entry: Percentiles::of(self.entries),
+            settling_time: Percentiles::of(self.settlings),
+            saturated_fraction: Percentiles::of(self.saturated),
+            failures: self.failures,
+        };
+        Ok(MonteCarlo { bands, summary })
+    }
 }
 
 #[cfg(test)]
@@ -399,6 +597,72 @@ mod tests {
         assert_eq!(percentile(&y, 0.05), 2.0);
     }
 
+    /// A finished run with `error` as its trace, or a failure.
+    fn fake(seed: u64, error: Option<&[f64]>) -> RunResult {
+        let p = crate::scenario::Scenario::paper().problem;
+        RunResult {
+            seed,
+            outcome: match error {
+                Some(e) => {
+                    let mut trace = ErrorTrace::new(&p);
+                    trace.error = e.to_vec();
+                    trace.inside = e.iter().map(|&v| v < 0.5).collect();
+                    Ok(RunTrace {
+                        trace,
+                        first_entry: e.iter().position(|&v| v < 0.5).map(|i| i as f64),
+                        settling_time: None,
+                        saturated_fraction: e[0] / 10.0,
+                    })
+                }
+                None => Err(format!("run {seed} failed")),
+            },
+        }
+    }
+
+    #[test]
+    fn the_study_is_the_same_whatever_order_the_runs_end_in() {
+        let opts = SimOptions {
+            t_end: 0.02,
+            ..SimOptions::default()
+        };
+        let traces: Vec<Option<Vec<f64>>> = (0..23u32)
+            .map(|i| {
+                let x = f64::from((i * 7919) % 23);
+                (i % 5 != 3).then(|| vec![x, 1.0 / (1.0 + x), x.sqrt()])
+            })
+            .collect();
+        let config = Config {
+            runs: traces.len(),
+            base_seed: 10,
+            threads: 1,
+        };
+        let results: Vec<RunResult> = traces
+            .iter()
+            .enumerate()
+            .map(|(i, t)| fake(10 + i as u64, t.as_deref()))
+            .collect();
+        let in_order = reduce(&opts, &config, &results).unwrap();
+        let mut study = Study::new(&opts, &config).unwrap();
+        for (i, r) in results.iter().enumerate().rev() {
+            study.add(i, r.clone());
+        }
+        let reversed = study.finish().unwrap();
+        assert_eq!(in_order, reversed);
+        // And the bands are the percentiles of each sample's column.
+        for s in 0..3 {
+            let column: Vec<f64> = traces.iter().flatten().map(|t| t[s]).collect();
+            let p = Percentiles::of(column.clone()).unwrap();
+            assert_eq!(in_order.bands.p5[s].to_bits(), p.p5.to_bits());
+            assert_eq!(in_order.bands.p50[s].to_bits(), p.p50.to_bits());
+            assert_eq!(in_order.bands.p95[s].to_bits(), p.p95.to_bits());
+            let max = column.iter().copied().fold(f64::MIN, f64::max);
+            assert_eq!(in_order.bands.max[s], max);
+        }
+        let runs: Vec<usize> = in_order.summary.failures.iter().map(|f| f.run).collect();
+        assert_eq!(runs, vec![3, 8, 13, 18]);
+        assert_eq!(in_order.summary.finished, 19);
+    }
+
     #[test]
     fn check_rejects_bad_input() {
         let p = crate::scenario::Scenario::paper().problem;
@@ -407,7 +671,8 @@ mod tests {
             base_seed: 1,
             threads: 1,
         };
-        assert_eq!(check(&p, &c), Err(MonteCarloError::NotDigital));
+        let o = SimOptions::default();
+        assert_eq!(check(&p, &o, &c), Err(MonteCarloError::NotDigital));
         let mut q = p.clone();
         q.digital = Some(crate::sim::Digital {
             sample_period: 0.01,
@@ -416,17 +681,32 @@ mod tests {
             noise_heading: 0.0,
             seed: 1,
         });
-        assert_eq!(check(&q, &c), Ok(()));
+        assert_eq!(check(&q, &o, &c), Ok(()));
         assert!(!has_noise(&q));
         let zero = Config { runs: 0, ..c };
-        assert_eq!(check(&q, &zero), Err(MonteCarloError::NoRuns));
+        assert_eq!(check(&q, &o, &zero), Err(MonteCarloError::NoRuns));
         let big = Config {
             base_seed: u64::MAX - 1,
             ..c
         };
         assert!(matches!(
-            check(&q, &big),
+            check(&q, &o, &big),
             Err(MonteCarloError::SeedOverflow { .. })
+        ));
+        // 2001 samples: 16 032 bytes a run; 2 GiB holds 133 949 runs.
+        let most = (MAX_STUDY_BYTES / estimate_bytes(&o, 1)) as usize;
+        assert_eq!(most, 133_949);
+        assert_eq!(check(&q, &o, &Config { runs: most, ..c }), Ok(()));
+        assert!(matches!(
+            check(
+                &q,
+                &o,
+                &Config {
+                    runs: most + 1,
+                    ..c
+                }
+            ),
+            Err(MonteCarloError::TooLarge { samples: 2001, .. })
         ));
     }
 }
