@@ -424,3 +424,304 @@ fn the_heatmap_of_a_real_atlas_looks_as_it_did() {
         Tolerance::default(),
     );
 }
+
+/// A log axis whose HI/LO overflows (1e10/1e-300, or 1/subnormal) is
+/// spaced in log space: every value finite and in order (before, the middle
+/// cell was `inf` and invalid).
+#[test]
+fn log_axes_whose_ratio_overflows_give_finite_cells_in_order() {
+    for spec in ["k1=1e-300:1e10:3", "k1=4.9e-324:1:3"] {
+        let o = intertrack(&sweep_args(&["--x", spec, "--log-x", "--out", "-"]));
+        assert!(o.status.success(), "{spec}: {}", stderr(&o));
+        let text = String::from_utf8(o.stdout).unwrap();
+        let xs: Vec<f64> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(xs.len(), 3, "{spec}");
+        assert!(
+            xs.iter().all(|x| x.is_finite() && *x > 0.0),
+            "{spec}: {xs:?}"
+        );
+        assert!(xs[0] < xs[1] && xs[1] < xs[2], "{spec}: {xs:?}");
+        // The middle is the geometric mean of the ends.
+        let mean = ((xs[0].ln() + xs[2].ln()) / 2.0).exp();
+        assert!((xs[1] / mean - 1.0).abs() < 1e-12, "{spec}: {xs:?}");
+        let middle = text.lines().nth(2).unwrap();
+        assert!(!middle.contains("invalid"), "{spec}: {middle}");
+    }
+}
+
+/// A sweep with no valid cell has nothing to map: exit 2 naming the first
+/// cell and its reason, nothing written. A shard whose cells are all
+/// invalid is fine while another cell of its sweep is valid.
+#[test]
+fn a_sweep_whose_every_cell_is_invalid_exits_2_naming_the_first_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("keep.csv");
+    std::fs::write(&out, "precious\n").unwrap();
+    let out_s = out.to_str().unwrap();
+    let cases: &[(&[&str], &str, &str)] = &[
+        (
+            &["--x", "k1=-5:-1:3"],
+            "k1=-5",
+            "controller.k1 = -5: must be > 0",
+        ),
+        (
+            &[
+                "--scenario",
+                "assets/scenarios/aperiodic.toml",
+                "--x",
+                "width=0.01:0.02:3",
+            ],
+            "width=0.01",
+            "schedule.width",
+        ),
+        (
+            &["--x", "k1=-5:-1:3", "--shard", "2/3"],
+            "k1=-5",
+            "controller.k1 = -5: must be > 0",
+        ),
+    ];
+    for (args, first, reason) in cases {
+        let mut a: Vec<&str> = args.to_vec();
+        a.extend(["--out", out_s]);
+        let o = intertrack(&sweep_args(&a));
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("every one of the 3 cells is invalid"),
+            "{args:?}: {err}"
+        );
+        assert!(
+            err.contains(&format!("the first, {first}:")),
+            "{args:?}: {err}"
+        );
+        assert!(err.contains(reason), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert_eq!(
+            std::fs::read_to_string(&out).unwrap(),
+            "precious\n",
+            "{args:?}"
+        );
+    }
+    // duty = 1 is invalid, 0.5 and 0.75 are not: the third shard (cell 2
+    // only) is all invalid, but its sweep is not.
+    let part = dir.path().join("part3.csv");
+    let o = intertrack(&sweep_args(&[
+        "--x",
+        "duty=0.5:1:3",
+        "--shard",
+        "3/3",
+        "--out",
+        part.to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read_to_string(&part).unwrap().contains("invalid"));
+}
+
+/// `--threads` above the cells or the cores is capped (the results never
+/// depend on it): 100 000 asked for 3 cells gives at most 3, at once, and
+/// the same bytes as one thread (before: 100 000 threads started, still
+/// running after 60 s).
+#[test]
+fn threads_are_capped_at_the_cells_and_the_cores() {
+    let dir = tempfile::tempdir().unwrap();
+    let (one, many) = (dir.path().join("one.csv"), dir.path().join("many.csv"));
+    let run = |threads: &str, out: &Path| {
+        let o = intertrack(&[
+            "sweep",
+            "--set",
+            "theta0=2",
+            "--t-end",
+            "2",
+            "--x",
+            "period=0.05:0.5:3",
+            "--threads",
+            threads,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    run("1", &one);
+    let err = run("100000", &many);
+    assert_eq!(std::fs::read(&one).unwrap(), std::fs::read(&many).unwrap());
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let summary = err.lines().find(|l| l.starts_with("swept ")).unwrap_or("");
+    let threads: usize = summary
+        .split(" thread")
+        .next()
+        .and_then(|s| s.rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(usize::MAX);
+    assert_eq!(threads, 3.min(cores), "{summary}");
+}
+
+/// Three parts of a sweep with settled, entered and invalid cells.
+fn three_parts(dir: &Path) -> (Vec<String>, Vec<u8>) {
+    let p = |name: &str| dir.join(name).to_str().unwrap().to_string();
+    let axes = ["--x", "period=0.05:0.5:4", "--y", "duty=0.4:1:3"];
+    let run = |extra: &[&str]| {
+        let mut a = vec!["sweep", "--set", "theta0=2", "--t-end", "12", "-q"];
+        a.extend_from_slice(&axes);
+        a.extend_from_slice(extra);
+        let o = intertrack(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let whole = p("whole.csv");
+    run(&["--out", &whole]);
+    let parts: Vec<String> = (1..=3).map(|i| p(&format!("part{i}.csv"))).collect();
+    for (i, part) in parts.iter().enumerate() {
+        run(&["--shard", &format!("{}/3", i + 1), "--out", part]);
+    }
+    (parts, std::fs::read(&whole).unwrap())
+}
+
+/// Replaces field `k` of the first row of `text` (after the description
+/// line and the header) whose status is `status`.
+fn edit_row(text: &str, status: &str, k: usize, value: &str) -> String {
+    let mut done = false;
+    let lines: Vec<String> = text
+        .lines()
+        .enumerate()
+        .map(|(j, l)| {
+            let mut f: Vec<&str> = l.split(',').collect();
+            if j >= 2 && !done && f.get(2) == Some(&status) {
+                done = true;
+                f[k] = value;
+            }
+            f.join(",")
+        })
+        .collect();
+    assert!(done, "no `{status}` row in {text}");
+    lines.join("\n") + "\n"
+}
+
+/// Each part carries a checksum of its rows: a hand-edited row is refused
+/// naming the part (and the row, where the row itself breaks a rule);
+/// messages say what differs; a trailing blank line is not a row; a part
+/// without a checksum (an older intertrack's) is refused with what to do.
+#[test]
+fn merge_refuses_edited_rows_and_says_what_differs() {
+    let dir = tempfile::tempdir().unwrap();
+    let (parts, whole) = three_parts(dir.path());
+    let merged = dir.path().join("merged.csv");
+    let merge = |middle: &str| {
+        let o = intertrack(&[
+            "sweep",
+            "merge",
+            &parts[0],
+            middle,
+            &parts[2],
+            "--out",
+            merged.to_str().unwrap(),
+        ]);
+        (o.status.code(), stderr(&o))
+    };
+    let text = std::fs::read_to_string(&parts[1]).unwrap();
+    assert!(text.lines().next().unwrap().contains("\"rows_fnv1a64\":\""));
+
+    // A trailing newline or blank line is not a row.
+    let blank = dir.path().join("blank.csv");
+    std::fs::write(&blank, format!("{text}\n\n")).unwrap();
+    let (code, err) = merge(blank.to_str().unwrap());
+    assert_eq!(code, Some(0), "{err}");
+    assert_eq!(std::fs::read(&merged).unwrap(), whole);
+    std::fs::remove_file(&merged).unwrap();
+
+    // Field 0: x, 1: y, 2: status, 3: first_entry_time, 4: settling_time,
+    // 5: active_fraction.
+    let status_of = |t: &str| {
+        t.lines()
+            .skip(2)
+            .filter_map(|l| l.split(',').nth(2).map(str::to_string))
+            .collect::<Vec<_>>()
+    };
+    let statuses = status_of(&text);
+    let live = if statuses.iter().any(|s| s == "settled") {
+        "settled"
+    } else {
+        "entered"
+    };
+    let edits: Vec<(String, &str)> = vec![
+        // A plausible number: only the checksum can tell.
+        (
+            edit_row(&text, live, 5, "0.5"),
+            "do not match their checksum",
+        ),
+        (
+            edit_row(&text, live, 5, "-7"),
+            "active_fraction = -7 must be [0, 1]",
+        ),
+        (
+            edit_row(&text, live, 5, "1e999"),
+            "`1e999` is not a finite number",
+        ),
+        (
+            edit_row(&text, "entered", 2, "outside"),
+            "status `outside` does not agree with its metrics",
+        ),
+        (
+            edit_row(&text, live, 5, "0.50"),
+            "is not as `sweep` writes it",
+        ),
+    ];
+    for (k, (edited, says)) in edits.iter().enumerate() {
+        let path = dir.path().join(format!("edit{k}.csv"));
+        std::fs::write(&path, edited).unwrap();
+        let (code, err) = merge(path.to_str().unwrap());
+        assert_eq!(code, Some(2), "{says}: {err}");
+        assert!(err.contains(&format!("part {}", path.display())), "{err}");
+        assert!(err.contains(says), "`{err}` does not say `{says}`");
+        assert!(!merged.exists(), "{says}: wrote the merge");
+    }
+
+    // An edited description line says what differs.
+    let first = text.lines().next().unwrap();
+    let total = first
+        .split("\"total\":")
+        .nth(1)
+        .and_then(|s| s.split(',').next())
+        .unwrap();
+    let edited = text.replacen(&format!("\"total\":{total}"), "\"total\":99", 1);
+    let path = dir.path().join("total.csv");
+    std::fs::write(&path, edited).unwrap();
+    let (code, err) = merge(path.to_str().unwrap());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(&format!(
+            "says its sweep has 99 cells, {} says {total}",
+            parts[0]
+        )),
+        "{err}"
+    );
+
+    // A part without a checksum: written before there was one.
+    let old = first.replacen(
+        &format!(
+            ",\"rows_fnv1a64\":\"{}\"",
+            first
+                .split("\"rows_fnv1a64\":\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap()
+        ),
+        "",
+        1,
+    );
+    assert!(!old.contains("rows_fnv1a64"), "{old}");
+    let path = dir.path().join("old.csv");
+    std::fs::write(&path, text.replacen(first, &old, 1)).unwrap();
+    let (code, err) = merge(path.to_str().unwrap());
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("has no row checksum") && err.contains("--shard 2/3"),
+        "{err}"
+    );
+    assert!(!merged.exists());
+}

@@ -175,7 +175,8 @@ fn pool(threads: usize) -> Result<rayon::ThreadPool, AtlasError> {
     crate::jobs::pool(threads).map_err(AtlasError::Threads)
 }
 
-/// Runs the cells `indices` on `threads` workers (0: every core) and returns
+/// Runs the cells `indices` on `threads` workers (0: every core; never more
+/// than the cells or the cores, [`crate::jobs::workers`]) and returns
 /// their results in the order of `indices`. The results do not depend on the
 /// thread count or the scheduling. With `progress` cancelled, returns
 /// `Ok(None)`.
@@ -185,20 +186,21 @@ pub fn run_cells(
     threads: usize,
     progress: &Progress,
 ) -> Result<Option<Vec<Cell>>, AtlasError> {
-    let cells: Vec<Option<Cell>> = pool(threads)?.install(|| {
-        indices
-            .par_iter()
-            .with_max_len(4)
-            .map(|&i| {
-                if progress.cancelled() {
-                    return None;
-                }
-                let cell = run_cell(sweep, i);
-                progress.finished_one();
-                Some(cell)
-            })
-            .collect()
-    });
+    let cells: Vec<Option<Cell>> =
+        pool(crate::jobs::workers(threads, indices.len()))?.install(|| {
+            indices
+                .par_iter()
+                .with_max_len(4)
+                .map(|&i| {
+                    if progress.cancelled() {
+                        return None;
+                    }
+                    let cell = run_cell(sweep, i);
+                    progress.finished_one();
+                    Some(cell)
+                })
+                .collect()
+        });
     Ok(cells.into_iter().collect())
 }
 
@@ -212,7 +214,7 @@ pub fn for_each_cell(
     progress: &Progress,
     report: impl Fn(usize, Cell) + Sync,
 ) -> Result<(), AtlasError> {
-    pool(threads)?.install(|| {
+    pool(crate::jobs::workers(threads, indices.len()))?.install(|| {
         indices.par_iter().with_max_len(1).for_each(|&i| {
             if progress.cancelled() {
                 return;

@@ -5,6 +5,16 @@
 //! (`# intertrack-sweep-part {json}`) and holds the rows of its block, so
 //! `sweep merge` can check that the parts belong together, cover every
 //! cell exactly once, and rebuild the sweep (for the PNG).
+//!
+//! The description carries `rows_fnv1a64`, the [`fnv1a64`] of the part's
+//! rows (each row's bytes and its `\n`, after the header; the header and
+//! any trailing blank lines not included), in 16 lower-case hex digits.
+//! `sweep merge` recomputes it, so a row edited by hand — even to a
+//! plausible number — is refused; each row is also read back and must be
+//! exactly what `sweep` writes for the values it holds (finite, in range,
+//! its status agreeing with its times), which names the row. A part
+//! without the field (written before it existed) is refused: re-run its
+//! shard.
 
 use serde::{Deserialize, Serialize};
 
@@ -172,16 +182,28 @@ impl SweepSpec {
         Sweep::new(template, (&self.x).into(), self.y.as_ref().map(Into::into))
     }
 
-    /// A stable 64-bit identity of the spec (FNV-1a of its JSON).
+    /// A stable 64-bit identity of the spec ([`fnv1a64`] of its JSON).
     pub fn id(&self) -> String {
         let json = serde_json::to_string(self).unwrap_or_default();
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in json.bytes() {
-            h ^= b as u64;
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        format!("{:016x}", fnv1a64(json.as_bytes()))
     }
+}
+
+/// The 64-bit FNV-1a hash of `bytes` (offset basis 0xcbf29ce484222325,
+/// prime 0x100000001b3): the sweep's id and the row checksum of a part.
+///
+/// ```
+/// use intertrack::atlas::table::fnv1a64;
+/// assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
+/// assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
+/// ```
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in bytes {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
 }
 
 /// The description line of a shard part.
@@ -191,6 +213,10 @@ struct PartInfo {
     shard: [usize; 2],
     cells: [usize; 2],
     total: usize,
+    /// [`fnv1a64`] of the rows, 16 hex digits (absent in parts written
+    /// before it was added: those are refused).
+    #[serde(default)]
+    rows_fnv1a64: Option<String>,
     spec: SweepSpec,
 }
 
@@ -198,11 +224,13 @@ struct PartInfo {
 pub fn part(sweep: &Sweep, shard: Shard, cells: &[Cell]) -> Vec<u8> {
     let spec = SweepSpec::of(sweep);
     let range = shard.range(sweep.cell_count());
+    let rows = rows(sweep, range.start, cells);
     let info = PartInfo {
         id: spec.id(),
         shard: [shard.index, shard.count],
         cells: [range.start, range.end],
         total: sweep.cell_count(),
+        rows_fnv1a64: Some(format!("{:016x}", fnv1a64(&rows))),
         spec,
     };
     let mut out = PART_MARK.as_bytes().to_vec();
@@ -210,7 +238,7 @@ pub fn part(sweep: &Sweep, shard: Shard, cells: &[Cell]) -> Vec<u8> {
     out.push(b'\n');
     out.extend_from_slice(header(sweep).as_bytes());
     out.push(b'\n');
-    out.extend_from_slice(&rows(sweep, range.start, cells));
+    out.extend_from_slice(&rows);
     out
 }
 
@@ -258,21 +286,53 @@ pub fn merge(parts: &[(String, Vec<u8>)]) -> Result<Merged, AtlasError> {
             rule: "give at least one part".into(),
         });
     };
-    let (id, count) = (first.id.clone(), first.shard[1]);
+    // Each part on its own: its description line is intact and has a row
+    // checksum; then the parts agree with the first.
     for (name, _, info) in &infos {
-        if info.id != id || info.shard[1] != count || info.total != first.total {
+        let spec_id = info.spec.id();
+        if spec_id != info.id {
             return Err(bad(
                 name,
                 format!(
-                    "belongs to another sweep than {first_name} (sweep {} of {} shards, not {} of {})",
-                    info.id, info.shard[1], id, count
+                    "its description line was edited: it says sweep {}, its sweep description hashes to {spec_id}",
+                    info.id
                 ),
             ));
         }
-        if info.spec.id() != info.id {
+        if info.rows_fnv1a64.is_none() {
             return Err(bad(
                 name,
-                "its description line was edited (id mismatch)".into(),
+                format!(
+                    "has no row checksum (`rows_fnv1a64`): it was written by an older intertrack; re-run `intertrack sweep … --shard {}/{}` for it",
+                    info.shard[0], info.shard[1]
+                ),
+            ));
+        }
+    }
+    let (id, count) = (first.id.clone(), first.shard[1]);
+    for (name, _, info) in &infos {
+        let differs = if info.id != id {
+            Some(format!(
+                "is a part of sweep {}, {first_name} of sweep {id}",
+                info.id
+            ))
+        } else if info.shard[1] != count {
+            Some(format!(
+                "is one of {} shards, {first_name} one of {count}",
+                info.shard[1]
+            ))
+        } else if info.total != first.total {
+            Some(format!(
+                "says its sweep has {} cells, {first_name} says {}",
+                info.total, first.total
+            ))
+        } else {
+            None
+        };
+        if let Some(rule) = differs {
+            return Err(bad(
+                name,
+                format!("belongs to another sweep than {first_name}: it {rule}"),
             ));
         }
     }
@@ -303,6 +363,16 @@ pub fn merge(parts: &[(String, Vec<u8>)]) -> Result<Merged, AtlasError> {
         });
     }
     let sweep = first.spec.sweep()?;
+    if first.total != sweep.cell_count() {
+        return Err(bad(
+            first_name,
+            format!(
+                "says its sweep has {} cells, the sweep it describes has {}",
+                first.total,
+                sweep.cell_count()
+            ),
+        ));
+    }
     let head = header(&sweep);
     let mut csv = head.clone().into_bytes();
     csv.push(b'\n');
@@ -315,35 +385,78 @@ pub fn merge(parts: &[(String, Vec<u8>)]) -> Result<Merged, AtlasError> {
         };
         let range = shard.range(sweep.cell_count());
         if info.cells != [range.start, range.end] {
-            return Err(bad(name, "its cell range does not match its shard".into()));
+            return Err(bad(
+                name,
+                format!(
+                    "its cell range {}..{} is not that of shard {}/{count} ({}..{})",
+                    info.cells[0], info.cells[1], shard.index, range.start, range.end
+                ),
+            ));
         }
         let mut lines = text.lines().skip(1);
-        if lines.next() != Some(head.as_str()) {
-            return Err(bad(name, format!("its header is not `{head}`")));
+        match lines.next() {
+            Some(h) if h == head => {}
+            Some(h) => return Err(bad(name, format!("its header is `{h}`, not `{head}`"))),
+            None => return Err(bad(name, format!("has no header (`{head}`)"))),
         }
-        let mut n = 0;
-        for (j, line) in lines.enumerate() {
+        let mut rows: Vec<&str> = lines.collect();
+        // A trailing newline or blank lines are not rows.
+        while rows.last().is_some_and(|l| l.trim().is_empty()) {
+            rows.pop();
+        }
+        if rows.len() > range.len() {
+            return Err(bad(
+                name,
+                format!(
+                    "has {} rows, more than the {} cells of its shard",
+                    rows.len(),
+                    range.len()
+                ),
+            ));
+        }
+        let start = csv.len();
+        let mut fmt = ryu::Buffer::new();
+        let mut canonical = Vec::with_capacity(256);
+        for (j, line) in rows.iter().enumerate() {
             let i = range.start + j;
-            if i >= range.end {
-                return Err(bad(
-                    name,
-                    format!("has more rows than its {} cells", range.len()),
-                ));
-            }
             let cell = parse_row(&sweep, i, line)
                 .map_err(|rule| bad(name, format!("row {}: {rule}", j + 1)))?;
+            // The row must be exactly what `sweep` writes for its values.
+            canonical.clear();
+            push_row(&mut canonical, &sweep, i, &cell, &mut fmt);
+            if canonical.strip_suffix(b"\n") != Some(line.as_bytes()) {
+                return Err(bad(
+                    name,
+                    format!(
+                        "row {}: `{line}` is not as `sweep` writes it (`{}`)",
+                        j + 1,
+                        String::from_utf8_lossy(&canonical).trim_end()
+                    ),
+                ));
+            }
             cells.push(cell);
             // The row as written: the merge is byte-exact by construction.
             csv.extend_from_slice(line.as_bytes());
             csv.push(b'\n');
-            n += 1;
         }
-        if n != range.len() {
+        if rows.len() != range.len() {
             return Err(bad(
                 name,
                 format!(
-                    "has {n} rows, its shard has {} cells (truncated?)",
+                    "has {} rows, its shard has {} cells (truncated?)",
+                    rows.len(),
                     range.len()
+                ),
+            ));
+        }
+        let sum = format!("{:016x}", fnv1a64(&csv[start..]));
+        if info.rows_fnv1a64.as_deref() != Some(sum.as_str()) {
+            return Err(bad(
+                name,
+                format!(
+                    "its rows do not match their checksum (rows_fnv1a64 {} in its description line, {sum} of the rows): a row was edited or damaged; re-run `intertrack sweep … --shard {}/{count}`",
+                    info.rows_fnv1a64.as_deref().unwrap_or("none"),
+                    shard.index
                 ),
             ));
         }
@@ -359,8 +472,10 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
         return Err(format!("{} fields, expected {}", fields.len(), axes + 13));
     }
     let num = |s: &str| -> Result<f64, String> {
-        s.parse::<f64>()
-            .map_err(|_| format!("`{s}` is not a number"))
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => Err(format!("`{s}` is not a finite number")),
+        }
     };
     let opt = |s: &str| -> Result<Option<f64>, String> {
         if s.is_empty() {
@@ -393,6 +508,20 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
     let summary = if f[3].is_empty() {
         None
     } else {
+        // Times, fractions, efforts, speeds and ratios are never negative.
+        let names = METRIC_COLUMNS.split(',').collect::<Vec<_>>();
+        for (k, name) in names.iter().enumerate().take(11).skip(1) {
+            if let Some(v) = opt(f[k])? {
+                if v < 0.0 || (*name == "active_fraction" && v > 1.0) {
+                    let range = if *name == "active_fraction" {
+                        "[0, 1]"
+                    } else {
+                        "≥ 0"
+                    };
+                    return Err(format!("{name} = {} must be {range}", f[k]));
+                }
+            }
+        }
         Some(CellSummary {
             first_entry_time: opt(f[1])?,
             settling_time: opt(f[2])?,
@@ -410,6 +539,17 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
             holds_proof: holds.is_some_and(|h| h[1]),
         })
     };
+    // The status agrees with the times, as `sweep` derives it.
+    let expected = match &summary {
+        Some(s) => Cell::from_summary(s.clone()).status,
+        None if holds.is_some() => Status::Failed,
+        None => Status::Invalid,
+    };
+    if status != expected {
+        return Err(format!(
+            "status `{status}` does not agree with its metrics (they make it `{expected}`)"
+        ));
+    }
     Ok(Cell {
         status,
         summary,

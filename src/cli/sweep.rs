@@ -50,7 +50,8 @@ pub(super) struct SweepArgs {
     /// PNG size in pixels.
     #[arg(long, value_name = "WxH", default_value = "1000x800", value_parser = parse_size)]
     pub(super) size: [u32; 2],
-    /// Worker threads (default: one per core). Results do not depend on it.
+    /// Worker threads (default: one per core), capped at the number of
+    /// cells and of cores: more would not help. Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub(super) threads: Option<usize>,
     /// Compute only the I-th of N contiguous blocks of cells (1 ≤ I ≤ N), as
@@ -171,6 +172,9 @@ pub(super) fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
         Err(e) => return Err(Failure::Run(e.into())),
     };
     let elapsed = started.elapsed().as_secs_f64();
+    if let Some(e) = every_cell_invalid(&sweep, range.clone(), &cells) {
+        return Err(input(e));
+    }
     report_reasons(&sweep, range.start, &cells);
 
     let bytes = match shard {
@@ -192,11 +196,7 @@ pub(super) fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
             .iter()
             .map(|s| format!("{} {}", s, counts.get(s.as_str()).copied().unwrap_or(0)))
             .collect();
-        let workers = if threads == 0 {
-            rayon::current_num_threads()
-        } else {
-            threads
-        };
+        let workers = crate::jobs::workers(threads, indices.len());
         eprintln!(
             "swept {} cells in {:.3} s ({:.0} cells/s, {} thread{}): {}",
             cells.len(),
@@ -208,6 +208,65 @@ pub(super) fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
         );
     }
     Ok(())
+}
+
+/// The error when no cell of the whole sweep is valid (nothing to map):
+/// it names the first cell and its reason. `cells` are the results of the
+/// cells `range`; for a shard, the cells outside it are checked (without
+/// running them) only when every cell of the shard is invalid, and the
+/// check stops at the first valid one.
+fn every_cell_invalid(
+    sweep: &Sweep,
+    range: std::ops::Range<usize>,
+    cells: &[Cell],
+) -> Option<anyhow::Error> {
+    if cells.iter().any(|c| c.status != Status::Invalid) {
+        return None;
+    }
+    let outside = (0..range.start).chain(range.end..sweep.cell_count());
+    let mut first_reason = None;
+    for i in outside {
+        match sweep.scenario(i) {
+            Ok(_) => return None,
+            Err(e) if i == 0 => first_reason = Some(e.to_string()),
+            Err(_) => {}
+        }
+    }
+    let reason = first_reason
+        .or_else(|| cells.first().and_then(|c| c.reason.clone()))
+        .unwrap_or_default();
+    Some(anyhow::anyhow!(
+        "{}: every one of the {} cells is invalid, nothing to map; the first, {}: {reason}",
+        axes_spec(sweep),
+        sweep.cell_count(),
+        cell_at(sweep, 0)
+    ))
+}
+
+/// The axes as given: `--x KEY=LO:HI:N [--y KEY=LO:HI:N]`.
+fn axes_spec(sweep: &Sweep) -> String {
+    match &sweep.y {
+        Some(y) => format!("--x {} --y {}", sweep.x.spec(), y.spec()),
+        None => format!("--x {}", sweep.x.spec()),
+    }
+}
+
+/// Cell `i` as its axis values: `KEY=X` or `KEY=X, KEY=Y` (a value of
+/// more than 16 characters in scientific notation: `1e-145`, not 145 zeros).
+fn cell_at(sweep: &Sweep, i: usize) -> String {
+    let short = |v: f64| {
+        let plain = v.to_string();
+        if plain.len() > 16 {
+            format!("{v:e}")
+        } else {
+            plain
+        }
+    };
+    let (x, y) = sweep.values(i);
+    match (y, &sweep.y) {
+        (Some(y), Some(ya)) => format!("{}={}, {}={}", sweep.x.key, short(x), ya.key, short(y)),
+        _ => format!("{}={}", sweep.x.key, short(x)),
+    }
 }
 
 /// Each distinct reason a cell failed or is invalid, once, to stderr.
@@ -223,15 +282,7 @@ fn report_reasons(sweep: &Sweep, first: usize, cells: &[Cell]) {
     const SHOWN: usize = 5;
     let distinct = seen.len();
     for ((status, reason), (i, n)) in seen.into_iter().take(SHOWN) {
-        let (x, y) = sweep.values(i);
-        let at = match y {
-            Some(y) => format!(
-                "{}={x}, {}={y}",
-                sweep.x.key,
-                sweep.y.as_ref().map_or("", |a| a.key.as_str())
-            ),
-            None => format!("{}={x}", sweep.x.key),
-        };
+        let at = cell_at(sweep, i);
         eprintln!("warning: {n} cell(s) {status}, first at {at}: {reason}");
     }
     if distinct > SHOWN {
