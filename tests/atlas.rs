@@ -725,3 +725,24 @@ fn merge_refuses_edited_rows_and_says_what_differs() {
     );
     assert!(!merged.exists());
 }
+
+/// A file that is no part is refused after its first line, not read
+/// whole: `/dev/zero` (before: read until memory ran out).
+#[test]
+fn merge_refuses_a_file_that_is_no_part_without_reading_it_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("merged.csv");
+    let started = std::time::Instant::now();
+    let o = intertrack(&[
+        "sweep",
+        "merge",
+        "/dev/zero",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("part /dev/zero: does not start with"), "{err}");
+    assert!(started.elapsed().as_secs() < 20);
+    assert!(!out.exists());
+}

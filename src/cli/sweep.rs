@@ -332,9 +332,7 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
     }
     let mut parts = Vec::with_capacity(args.parts.len());
     for path in &args.parts {
-        let bytes = std::fs::read(path)
-            .map_err(|e| input(anyhow::anyhow!("cannot read part {}: {e}", path.display())))?;
-        parts.push((path.display().to_string(), bytes));
+        parts.push((path.display().to_string(), read_part(path)?));
     }
     let merged = table::merge(&parts).map_err(input)?;
     if let Some(png) = &args.png {
@@ -342,4 +340,50 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
     }
     args.out.write_all(&merged.csv)?;
     Ok(())
+}
+
+/// Longest description line of a part read: its JSON holds the scenario
+/// text (at most [`crate::scenario::MAX_SCENARIO_BYTES`]), escaped.
+const MAX_PART_DESCRIPTION: u64 = 8 << 20;
+
+/// Longest part read after its description line: a row per cell of the
+/// largest sweep, 512 bytes each (a row is at most ~400).
+const MAX_PART_ROWS: u64 = 512 * atlas::MAX_CELLS as u64;
+
+/// Reads a part with bounds, so that a file that is no part (`/dev/zero`,
+/// a huge unrelated file) is refused after its first line, not read whole.
+fn read_part(path: &std::path::Path) -> Result<Vec<u8>, Failure> {
+    use std::io::{BufRead, BufReader, Read};
+    let name = path.display();
+    let cannot = |e: std::io::Error| input(anyhow::anyhow!("cannot read part {name}: {e}"));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let mut reader = BufReader::new(file);
+    let mut bytes = Vec::new();
+    (&mut reader)
+        .take(MAX_PART_DESCRIPTION)
+        .read_until(b'\n', &mut bytes)
+        .map_err(cannot)?;
+    if !bytes.starts_with(table::PART_MARK.as_bytes()) {
+        return Err(input(anyhow::anyhow!(
+            "part {name}: does not start with `{}` (not a part written by sweep --shard)",
+            table::PART_MARK.trim()
+        )));
+    }
+    if bytes.last() != Some(&b'\n') {
+        return Err(input(anyhow::anyhow!(
+            "part {name}: its description line is longer than {MAX_PART_DESCRIPTION} bytes or has no end"
+        )));
+    }
+    let before = bytes.len();
+    reader
+        .take(MAX_PART_ROWS + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if (bytes.len() - before) as u64 > MAX_PART_ROWS {
+        return Err(input(anyhow::anyhow!(
+            "part {name}: more than {MAX_PART_ROWS} bytes of rows, more than a part of the largest sweep ({} cells) holds",
+            atlas::MAX_CELLS
+        )));
+    }
+    Ok(bytes)
 }
