@@ -654,7 +654,7 @@ fn merge_refuses_edited_rows_and_says_what_differs() {
         ),
         (
             edit_row(&text, live, 5, "-7"),
-            "active_fraction = -7 must be [0, 1]",
+            "active_fraction = -7 must be in [0, 1]",
         ),
         (
             edit_row(&text, live, 5, "1e999"),

@@ -514,7 +514,7 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
             if let Some(v) = opt(f[k])? {
                 if v < 0.0 || (*name == "active_fraction" && v > 1.0) {
                     let range = if *name == "active_fraction" {
-                        "[0, 1]"
+                        "in [0, 1]"
                     } else {
                         "≥ 0"
                     };
