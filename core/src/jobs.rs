@@ -48,7 +48,7 @@ impl Progress {
 /// do not depend on the count. At least 1.
 ///
 /// ```
-/// use intertrack::jobs::workers;
+/// use intertrack_core::jobs::workers;
 /// let cores = std::thread::available_parallelism().map_or(1, usize::from);
 /// assert_eq!(workers(100_000, 3), 3.min(cores));
 /// assert_eq!(workers(0, 1_000_000), cores);

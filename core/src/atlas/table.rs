@@ -193,7 +193,7 @@ impl SweepSpec {
 /// prime 0x100000001b3): the sweep's id and the row checksum of a part.
 ///
 /// ```
-/// use intertrack::atlas::table::fnv1a64;
+/// use intertrack_core::atlas::table::fnv1a64;
 /// assert_eq!(fnv1a64(b""), 0xcbf2_9ce4_8422_2325);
 /// assert_eq!(fnv1a64(b"a"), 0xaf63_dc4c_8601_ec8c);
 /// ```

@@ -96,8 +96,8 @@ pub const PER_RUN_BYTES: u64 = 24;
 /// bytes (saturating), the values every exact percentile needs.
 ///
 /// ```
-/// use intertrack::montecarlo::estimate_bytes;
-/// use intertrack::sim::SimOptions;
+/// use intertrack_core::montecarlo::estimate_bytes;
+/// use intertrack_core::sim::SimOptions;
 /// // 20 s at 0.01 s: 2001 samples.
 /// assert_eq!(estimate_bytes(&SimOptions::default(), 1000), 1000 * (2001 * 8 + 24));
 /// ```
