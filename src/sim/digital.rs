@@ -21,7 +21,7 @@ use glam::DVec2 as Vec2;
 use super::hybrid::accumulate::{Output, Settle};
 use super::hybrid::events::illinois;
 use super::hybrid::{
-    Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
+    Finite, Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
 };
 use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem, SwitchingSet};
 use super::robot::{Digital, Disturbance};
@@ -248,13 +248,21 @@ impl Loop<'_> {
         // crossing of settle_tol are looked for: see `scan`.
         let end_state = self.state_at(t1);
         let e_end = self.kinematics(t1, end_state).e;
+        // Nothing of a non-finite arc is used: no crossing, no sample.
+        let (end, _) = end_state;
+        let (_, commanded) = self.input();
+        Finite {
+            pose: [end.m.x, end.m.y, end.theta],
+            e: e_end,
+            input: u,
+            commanded,
+            efforts: [self.metrics.effort_l2, self.metrics.effort_l1],
+        }
+        .check(t1)?;
         self.scan(u, (t0, self.e), (t1, e_end));
         // Samples in [t0, t1), from the closed form.
         out.emit_until(t1, false, |ts| self.sample(ts));
         let (end, heading) = end_state;
-        if !(end.m.is_finite() && end.theta.is_finite()) {
-            return Err(SimError::NonFinite { t: t1 });
-        }
         self.pose = end;
         self.heading = heading;
         self.e = e_end;

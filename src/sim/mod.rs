@@ -20,6 +20,7 @@ pub mod model;
 pub mod reference;
 pub mod robot;
 pub mod schedule;
+mod short;
 pub mod solver;
 mod splitmix;
 pub mod theorem;
@@ -35,4 +36,5 @@ pub use model::{
 pub use reference::Reference;
 pub use robot::{Actuators, Digital, Disturbance, SatPattern, Saturation, Wheels};
 pub use schedule::Schedule;
+pub use short::{Approx, Short};
 pub use theorem::TheoremCheck;

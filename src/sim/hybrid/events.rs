@@ -2,7 +2,7 @@
 //! on the dense output, and Newton refinement on recomputed steps.
 
 use super::regime::{Point, Regime, Simulator, FACE_TOL, PROBES};
-use super::SimOptions;
+use super::{Finite, SimError, SimOptions};
 use crate::sim::model::Input;
 use crate::sim::solver::{dopri5_step, State, Step};
 
@@ -94,6 +94,29 @@ pub(super) fn probe(
         y,
         points,
         has_start: start.is_some(),
+    }
+}
+
+impl Probes {
+    /// Every probed point finite (pose, error, V, inputs, efforts), else
+    /// [`SimError::NonFinite`]: at the step's end, the state the step
+    /// computed, if that is not finite (the dense output of such a step is
+    /// NaN even at its start, where it stands for the finite start state),
+    /// else at the first probe that is not.
+    pub(super) fn check_finite(&self) -> Result<(), SimError> {
+        let at = |j: usize| {
+            let (y, p) = (&self.y[j], &self.points[j]);
+            Finite {
+                pose: [y[0], y[1], y[2]],
+                e: p.kin.e,
+                input: p.u,
+                commanded: p.cmd,
+                efforts: [y[3], y[4]],
+            }
+            .check(p.t)
+        };
+        at(PROBES)?;
+        (0..PROBES).try_for_each(at)
     }
 }
 

@@ -180,12 +180,9 @@ impl<'a> Integration<'a> {
             }
             self.stats.accepted += 1;
             let t1 = if last { piece_end } else { t + h_try };
-            if !step.y1.iter().all(|v| v.is_finite()) {
-                return Err(SimError::NonFinite { t: t1 });
-            }
-
             let start = self.fresh_piece.then_some(&self.y);
             let probes = probe(&self.sim, &step, t1, regime, start);
+            probes.check_finite()?;
             let event = find_event(
                 &self.sim,
                 &step,
@@ -247,6 +244,7 @@ impl<'a> Integration<'a> {
             );
             let start = self.fresh_piece.then_some(&self.y);
             let probes = probe(&self.sim, &s, t_ev, regime, start);
+            probes.check_finite()?;
             self.account(&s, t_ev, &probes);
             self.y = s.y1;
             t_ev

@@ -26,6 +26,7 @@ mod regime;
 use glam::DVec2 as Vec2;
 
 use super::model::{Input, Mode, Problem};
+use super::short::Short;
 use super::theorem::TheoremCheck;
 use integrate::Integration;
 
@@ -232,7 +233,7 @@ pub struct Run {
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SimError {
     /// The step budget ran out.
-    #[error("simulation needed more than {max} steps (stopped at t = {t} s); raise simulation.max_steps or loosen the tolerances")]
+    #[error("simulation needed more than {max} steps (stopped at t = {} s); raise simulation.max_steps or loosen the tolerances", Short(*t))]
     TooManySteps {
         /// The budget.
         max: u64,
@@ -240,13 +241,13 @@ pub enum SimError {
         t: f64,
     },
     /// The step size collapsed.
-    #[error("step size underflow at t = {t} s: the dynamics are too stiff or singular there")]
+    #[error("step size underflow at t = {} s: the dynamics are too stiff or singular there", Short(*t))]
     StepSizeUnderflow {
         /// Where.
         t: f64,
     },
     /// Too many events at one instant.
-    #[error("Zeno behaviour at t = {t} s: {count} mode changes within {window:e} s")]
+    #[error("Zeno behaviour at t = {} s: {count} mode changes within {window:e} s", Short(*t))]
     Zeno {
         /// Where.
         t: f64,
@@ -256,7 +257,7 @@ pub enum SimError {
         window: f64,
     },
     /// Steps kept being taken, but time stopped advancing.
-    #[error("the integrator stalled at t = {t} s: {steps} steps advanced time by only {span:.3e} s (less than {window:.3e} s), so its event logic is stuck at this instant; change the settings to get past it (and please report the scenario)")]
+    #[error("the integrator stalled at t = {} s: {steps} steps advanced time by only {span:.3e} s (less than {window:.3e} s), so its event logic is stuck at this instant; change the settings to get past it (and please report the scenario)", Short(*t))]
     Stalled {
         /// Where.
         t: f64,
@@ -268,12 +269,67 @@ pub enum SimError {
         /// the Zeno guard's window).
         window: f64,
     },
-    /// The state stopped being finite.
-    #[error("the state became non-finite at t = {t} s")]
+    /// The state, or a quantity derived from it (the error, V, an input,
+    /// an effort integral), stopped being finite: the run has no result.
+    #[error("the state became non-finite at t = {} s: {what}", Short(*t))]
     NonFinite {
         /// Where.
         t: f64,
+        /// The first non-finite quantity and the pose, e.g.
+        /// `lyapunov = inf (x_m = 1.2e305, y_m = 0, theta = 0.5)`.
+        what: String,
     },
+}
+
+/// The quantities of one instant that must stay finite for a run to have a
+/// result (a CSV row, a metric): checked by both drivers after every step.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Finite {
+    /// M and θ.
+    pub(crate) pose: [f64; 3],
+    /// ẽ.
+    pub(crate) e: Vec2,
+    /// The executed input.
+    pub(crate) input: Input,
+    /// The commanded input.
+    pub(crate) commanded: Input,
+    /// ∫(v² + ω²) dt and ∫(|v| + |ω|) dt so far.
+    pub(crate) efforts: [f64; 2],
+}
+
+impl Finite {
+    /// `Err(NonFinite)` at `t`, naming the first non-finite quantity (by its
+    /// CSV or summary name) and the pose, unless every one is finite.
+    pub(crate) fn check(&self, t: f64) -> Result<(), SimError> {
+        let [x, y, theta] = self.pose;
+        let named = [
+            ("x_m", x),
+            ("y_m", y),
+            ("theta", theta),
+            ("e_x", self.e.x),
+            ("e_y", self.e.y),
+            ("lyapunov", 0.5 * self.e.length_squared()),
+            ("v", self.input.v),
+            ("omega", self.input.omega),
+            ("v_commanded", self.commanded.v),
+            ("omega_commanded", self.commanded.omega),
+            ("effort_l2", self.efforts[0]),
+            ("effort_l1", self.efforts[1]),
+        ];
+        match named.iter().find(|(_, v)| !v.is_finite()) {
+            None => Ok(()),
+            Some((name, value)) => Err(SimError::NonFinite {
+                t,
+                what: format!(
+                    "{name} = {} (x_m = {}, y_m = {}, theta = {})",
+                    Short(*value),
+                    Short(x),
+                    Short(y),
+                    Short(theta)
+                ),
+            }),
+        }
+    }
 }
 
 /// Where a run's output samples go, one at a time, in time order.
