@@ -400,6 +400,8 @@ fn streamed_csv_equals_the_in_memory_writer() {
 }
 
 /// A run that fails midway (exit 1) leaves neither the file nor a temporary.
+/// (400 steps: what steps of h_max = 0.05 s need over 20 s, so the budget
+/// passes the up-front estimate; the run takes 458 and stops at t ≈ 17 s.)
 #[test]
 fn failed_run_leaves_nothing() {
     let dir = tempfile::tempdir().unwrap();
@@ -409,7 +411,7 @@ fn failed_run_leaves_nothing() {
         "--scenario",
         "assets/scenarios/sliding.toml",
         "--set",
-        "simulation.max_steps=40",
+        "simulation.max_steps=400",
         "--out",
         out.to_str().unwrap(),
     ]);

@@ -149,3 +149,264 @@ fn too_many_switching_instants_name_the_period() {
         assert!(err.contains(needle), "{err:?} should mention {needle:?}");
     }
 }
+
+/// Every key that multiplies into ẋ or the state (the actuators' gains and
+/// limits, the disturbance, the noise, ρ, the heading, the reference's
+/// phase) is bounded like the lengths and speeds already were: 1e308 (and
+/// 1e200) is refused at load, naming the key, where it used to run to
+/// positions of 1e305 and V = inf, or stop with "non-finite" or "step size
+/// underflow" (exit 1).
+#[test]
+fn every_factor_of_the_velocity_or_the_state_is_bounded() {
+    let keys = [
+        "actuators.v_limit",
+        "actuators.omega_limit",
+        "actuators.wheel_radius",
+        "actuators.track",
+        "actuators.wheel_limit",
+        "actuators.v_gain",
+        "actuators.omega_gain",
+        "disturbance.vx",
+        "disturbance.vy",
+        "disturbance.omega",
+        "disturbance.vx_amp",
+        "disturbance.vy_amp",
+        "disturbance.frequency",
+        "digital.noise_position",
+        "digital.noise_heading",
+        "robot.theta0",
+        "controller.rho",
+    ];
+    for key in keys {
+        for value in ["1e308", "1e200", "1.5e9"] {
+            let set = format!("{key}={value}");
+            let err = match Scenario::shipped("gritsbot", &["disturbance.frequency=1", &set]) {
+                Ok(_) => panic!("{set} was accepted"),
+                Err(e) => e.to_string(),
+            };
+            assert!(
+                err.contains(&format!("invalid {key} = "))
+                    && err.contains("magnitude must be ≤ 1e9"),
+                "{set}: {err}"
+            );
+        }
+        // At the bound itself it loads (the run may still be refused for
+        // its cost, but not for its magnitude).
+        let at = format!("{key}=1e9");
+        if let Err(e) = Scenario::shipped("gritsbot", &["disturbance.frequency=1", &at]) {
+            assert!(!e.to_string().contains("magnitude"), "{at}: {e}");
+        }
+    }
+    // Negative drifts and turn rates too.
+    for key in ["disturbance.vx", "disturbance.omega", "robot.theta0"] {
+        let set = format!("{key}=-1e308");
+        let err = Scenario::shipped("gritsbot", &[&set])
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(&format!("invalid {key} = -1e308")), "{err}");
+    }
+    // The reference's phase, on the kinds that have one.
+    let err = Scenario::shipped(
+        "paper",
+        &[
+            "reference=circle",
+            "reference.radius=1",
+            "reference.phase=1e300",
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("invalid reference.phase = 1e300"), "{err}");
+    // A gain the step estimate lets through (over a short horizon) is
+    // bounded too; a gain it does not is refused for its cost first.
+    let err = Scenario::shipped("paper", &["k1=1e10", "t_end=1e-3"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("invalid controller.k1 = 1e10") && err.contains("magnitude"),
+        "{err}"
+    );
+    let err = Scenario::shipped("paper", &["k1=1e200"])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("too stiff"), "{err}");
+}
+
+/// The steps a run's structure forces are counted up front: steps of at most
+/// h_max over t_end, and one arc per sample period of a digital controller.
+/// Each used to grind for seconds before failing with exit 1 (12 s, 11 s,
+/// 2.9 s); now it is refused at once, naming the key and the estimate.
+#[test]
+fn steps_forced_by_h_max_or_the_sample_period_are_refused_at_once() {
+    let started = std::time::Instant::now();
+    for (scenario, sets, needles) in [
+        (
+            "paper",
+            &["t_end=1e6", "sample_dt=1"][..],
+            &[
+                "invalid simulation.t_end = 1e6",
+                "at least 2e7 steps",
+                "simulation.h_max",
+            ][..],
+        ),
+        (
+            "paper",
+            &["simulation.h_max=1e-6"],
+            &[
+                "invalid simulation.h_max = 1e-6",
+                "at least 2e7 steps",
+                "max_steps = 10000000",
+            ],
+        ),
+        (
+            "gritsbot",
+            &["digital.sample_period=1e-9"],
+            &[
+                "invalid digital.sample_period = 1e-9",
+                "at least 2e10 steps",
+                "one arc per sample period",
+            ],
+        ),
+    ] {
+        let err = match Scenario::shipped(scenario, sets) {
+            Ok(_) => panic!("{sets:?} was accepted"),
+            Err(e) => e.to_string(),
+        };
+        for needle in needles {
+            assert!(
+                err.contains(needle),
+                "{sets:?}: {err:?} should mention {needle:?}"
+            );
+        }
+    }
+    // A fast sinusoidal drift: the integrator follows each cycle (this one
+    // ground on past 30 s).
+    let err = Scenario::shipped(
+        "paper",
+        &[
+            "theta0=2",
+            "disturbance.frequency=1e9",
+            "disturbance.vx_amp=1e9",
+        ],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        err.contains("invalid disturbance.frequency = 1e9") && err.contains("2e10 cycles"),
+        "{err}"
+    );
+    assert!(
+        started.elapsed().as_secs_f64() < 1.0,
+        "{:?}",
+        started.elapsed()
+    );
+    // A larger budget lets the same settings through.
+    assert!(Scenario::shipped(
+        "paper",
+        &["simulation.h_max=1e-6", "simulation.max_steps=30000000"]
+    )
+    .is_ok());
+}
+
+/// The forced steps are a low estimate: the integrator takes at least
+/// t_end / h_max steps, the digital loop at least t_end / Ts arcs.
+#[test]
+fn the_forced_steps_are_below_the_steps_taken() {
+    use intertrack::scenario::limits::{drift_cycles, forced_steps};
+    for (scenario, sets) in [
+        ("paper", &["t_end=2", "simulation.h_max=1e-3"][..]),
+        ("sliding", &["simulation.h_max=0.01"]),
+        ("gritsbot", &[]),
+        ("gritsbot", &["digital.delay=0.01"]),
+        ("gritsbot", &["digital.sample_period=0.001"]),
+        (
+            "paper",
+            &[
+                "theta0=2",
+                "disturbance.vx_amp=0.05",
+                "disturbance.frequency=100",
+            ],
+        ),
+    ] {
+        let s = Scenario::shipped(scenario, sets).unwrap();
+        let (forced, _, _) = forced_steps(&s.problem, &s.options);
+        let forced = forced.max(drift_cycles(&s.problem, &s.options));
+        let run = simulate(&s.problem, &s.options).unwrap();
+        assert!(
+            forced <= run.stats.accepted as f64,
+            "{scenario} {sets:?}: {forced} > {:?}",
+            run.stats
+        );
+        assert!(
+            forced >= 0.5 * run.stats.accepted as f64 || s.problem.digital.is_none(),
+            "{scenario} {sets:?}: {forced} vs {:?}",
+            run.stats
+        );
+    }
+}
+
+/// A run whose state or what is derived from it (ẽ, V, the inputs, the
+/// efforts) overflows ends with `NonFinite`, naming the time and the
+/// quantity, in both drivers; no sample it handed out is non-finite. The
+/// settings are put in by code, past validation: the GRITSbot's digital loop
+/// with v_gain = 1e308 (which validation now refuses) used to finish with
+/// rows of V = inf and positions near 1e305; the continuous loop started
+/// 1e155 m from the reference, where V = ½|ẽ|² overflows at once, used to
+/// write V = inf rows from t = 0.
+#[test]
+fn a_run_that_overflows_is_a_failure_never_a_sample() {
+    use intertrack::sim::{simulate_into, Sample, SimError};
+    let mut digital = Scenario::shipped("gritsbot", &[]).unwrap();
+    if let Some(a) = &mut digital.problem.actuators {
+        a.v_gain = 1e308;
+    }
+    let mut continuous = Scenario::shipped("paper", &["theta0=2"]).unwrap();
+    continuous.problem.robot.initial.m.x = 1e155;
+    for s in [&digital, &continuous] {
+        let mut samples: Vec<Sample> = Vec::new();
+        match simulate_into(&s.problem, &s.options, &mut samples) {
+            Err(e @ SimError::NonFinite { t, .. }) => {
+                let text = e.to_string();
+                assert!((0.0..s.options.t_end).contains(&t), "{text}");
+                assert!(text.contains(" = inf (x_m = "), "{text}");
+                if s.problem.digital.is_none() {
+                    assert!(text.contains("lyapunov = inf (x_m = 1e155"), "{text}");
+                } else {
+                    assert!(t > 0.0, "{text}");
+                }
+            }
+            other => panic!("{}: {other:?}", s.name),
+        }
+        for sample in &samples {
+            let values = [
+                sample.m.x,
+                sample.m.y,
+                sample.theta,
+                sample.e.x,
+                sample.e.y,
+                sample.lyapunov,
+                sample.input.v,
+                sample.input.omega,
+            ];
+            assert!(
+                values.iter().all(|v| v.is_finite()),
+                "{}: {sample:?}",
+                s.name
+            );
+        }
+    }
+    // montecarlo counts such runs as failures: here all of them.
+    let config = intertrack::montecarlo::Config {
+        runs: 3,
+        base_seed: 1,
+        threads: 1,
+    };
+    let progress = intertrack::montecarlo::Progress::new();
+    match intertrack::montecarlo::run(&digital.problem, &digital.options, &config, &progress) {
+        Err(intertrack::montecarlo::MonteCarloError::AllFailed { runs, reason, .. }) => {
+            assert_eq!(runs, 3);
+            assert!(reason.contains("non-finite"), "{reason}");
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -14,6 +14,7 @@
 
 use rayon::prelude::*;
 
+use crate::scenario::MAX_SEED;
 use crate::sim::{simulate_into, Problem, Sample, SampleSink, SimOptions, SwitchingSet};
 
 /// Why a Monte Carlo study could not be run.
@@ -25,8 +26,9 @@ pub enum MonteCarloError {
     /// The problem has no digital controller, so there is no noise to draw.
     #[error("the scenario has no [digital] section: there is no measurement noise to draw (add [digital] with sample_period and noise_position / noise_heading, or --set digital.sample_period=…)")]
     NotDigital,
-    /// S + N − 1 does not fit in a u64.
-    #[error("--seed {seed}: seed + runs − 1 (runs = {runs}) overflows a 64-bit seed")]
+    /// S + N − 1 is past the largest seed, [`MAX_SEED`] (so run N − 1 could
+    /// not be repeated with `simulate --set digital.seed=…`).
+    #[error("--seed {seed}: seed + runs − 1 (runs = {runs}) must be ≤ {MAX_SEED}, the largest seed (a TOML integer), so that every run can be repeated with simulate --set digital.seed=…")]
     SeedOverflow {
         /// The base seed.
         seed: u64,
@@ -236,7 +238,7 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Checks the study's input before any run: N ≥ 1, a digital controller,
-/// S + N − 1 representable.
+/// S + N − 1 ≤ [`MAX_SEED`].
 pub fn check(problem: &Problem, config: &Config) -> Result<(), MonteCarloError> {
     if config.runs == 0 {
         return Err(MonteCarloError::NoRuns);
@@ -247,7 +249,7 @@ pub fn check(problem: &Problem, config: &Config) -> Result<(), MonteCarloError> 
     if config
         .base_seed
         .checked_add(config.runs as u64 - 1)
-        .is_none()
+        .is_none_or(|last| last > MAX_SEED)
     {
         return Err(MonteCarloError::SeedOverflow {
             seed: config.base_seed,

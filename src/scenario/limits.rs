@@ -1,6 +1,23 @@
 //! Limits a valid-looking scenario must also respect before it is run:
-//! magnitudes whose products would overflow, and settings so stiff that the
-//! step budget cannot cover the horizon.
+//! magnitudes whose products would overflow, and settings so stiff, or
+//! steps so short, that the step budget cannot cover the horizon.
+//!
+//! Magnitudes: every factor of the velocity ẋ and every part of the state
+//! is at most [`MAX_MAGNITUDE`] in absolute value, so that no product the
+//! simulation forms can overflow: the robot (`robot.d`, `x0`, `y0`,
+//! `theta0`), the reference (`center`, `start`, `radius`, `half_width`,
+//! `height`, `rate`, `velocity`, `phase`), the actuators (`v_limit`,
+//! `omega_limit`, `wheel_radius`, `track`, `wheel_limit`, `v_gain`,
+//! `omega_gain`), the disturbance (`vx`, `vy`, `omega`, `vx_amp`, `vy_amp`,
+//! `frequency`), the noise (`digital.noise_position`, `noise_heading`) and
+//! the controller (`k1`, `k2`, `rho`; the gains are checked after the step
+//! estimate, which refuses a stiff gain with the reason it costs).
+//!
+//! Forced steps ([`forced_steps`]): whatever the dynamics, the integrator
+//! takes steps of at most `simulation.h_max`, and the digital loop ends an
+//! arc at every sample instant, so t_end / h_max or t_end / Ts steps at
+//! least; a sinusoidal drift costs the integrator a step a cycle at least
+//! ([`drift_cycles`]).
 //!
 //! The stiffness estimate is cheap (no simulation) and deliberately a *low*
 //! estimate, so that only runs that would fail anyway after a long grind are
@@ -17,7 +34,7 @@
 //! control the accepted steps measured here sit at λh ≈ 1.6–2.4), so a rate
 //! λ held over a time τ costs about λτ/[`STEPS_PER_RATE_TIME`] steps or more.
 
-use crate::sim::{ControllerKind, Problem, Reference, SimOptions};
+use crate::sim::{Approx, ControllerKind, Problem, Reference, SimOptions};
 
 /// λh per accepted step used by the estimate: a decay rate λ held for τ
 /// seconds costs λτ / this many steps. Measured on the paper scenario over
@@ -147,27 +164,118 @@ pub fn estimate_steps(problem: &Problem, options: &SimOptions) -> StepEstimate {
     }
 }
 
-/// Four significant digits, trailing zeros dropped: `1e9`, `1.016e9`, `0.07`.
+/// Four significant digits (see [`Approx`]).
 fn fmt_g(v: f64) -> String {
-    if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
-        let s = format!("{v:.3e}");
-        match s.split_once('e') {
-            Some((mantissa, exp)) if mantissa.contains('.') => {
-                format!(
-                    "{}e{exp}",
-                    mantissa.trim_end_matches('0').trim_end_matches('.')
-                )
-            }
-            _ => s,
+    Approx(v).to_string()
+}
+
+/// The least steps the run's step structure forces, whatever the dynamics:
+/// the continuous-time integrator takes steps of at most
+/// `simulation.h_max`, so at least t_end / h_max of them; the digital loop
+/// ends an arc at every sample instant j·Ts and at every actuation instant
+/// j·Ts + τ, so at least t_end / Ts arcs, and twice that where τ is not a
+/// whole number of periods. Returns (steps, key, value) with
+/// the key that sets the step.
+pub fn forced_steps(problem: &Problem, options: &SimOptions) -> (f64, &'static str, f64) {
+    match &problem.digital {
+        Some(g) => {
+            let ts = g.sample_period;
+            let samples = (options.t_end / ts).floor();
+            // Actuation instants between the samples, unless τ is a whole
+            // number of periods.
+            let periods = g.delay / ts;
+            let acts = if (periods - periods.round()).abs() > 1e-9 {
+                ((options.t_end - g.delay) / ts).floor().max(0.0)
+            } else {
+                0.0
+            };
+            (samples + acts, "digital.sample_period", ts)
         }
-    } else {
-        format!("{}", (v * 1e4).round() / 1e4)
+        None => (
+            (options.t_end / options.h_max).ceil(),
+            "simulation.h_max",
+            options.h_max,
+        ),
     }
 }
 
 /// Checks magnitudes and the step estimate; the error names the key to change.
 pub fn check(problem: &Problem, options: &SimOptions) -> Result<(), LimitError> {
     check_magnitudes(problem)?;
+    check_stiffness(problem, options)?;
+    check_forced_steps(problem, options)?;
+    check_gain_magnitudes(problem)
+}
+
+/// Cycles of a sinusoidal drift over the horizon that the continuous-time
+/// integrator must follow (at least a step each): t_end · frequency where
+/// the drift moves the robot by more than 1e-6 m a cycle (its displacement
+/// amplitude |amp|/(2πf), far above any tolerance); 0 for a digital loop,
+/// which moves on the drift's closed form.
+pub fn drift_cycles(problem: &Problem, options: &SimOptions) -> f64 {
+    match (&problem.disturbance, &problem.digital) {
+        (Some(w), None) if w.frequency > 0.0 => {
+            let amp = w.vx_amp.hypot(w.vy_amp);
+            let displacement = amp / (std::f64::consts::TAU * w.frequency);
+            if displacement > 1e-6 {
+                (options.t_end * w.frequency).floor()
+            } else {
+                0.0
+            }
+        }
+        _ => 0.0,
+    }
+}
+
+/// Refuses a run whose step structure alone ([`forced_steps`],
+/// [`drift_cycles`]) needs more than `simulation.max_steps`: named by
+/// `simulation.t_end` when the horizon is longer than its default, else by
+/// the key that sets the step.
+fn check_forced_steps(problem: &Problem, options: &SimOptions) -> Result<(), LimitError> {
+    let cycles = drift_cycles(problem, options);
+    if cycles > options.max_steps as f64 {
+        let f = problem.disturbance.map_or(0.0, |w| w.frequency);
+        return Err(LimitError {
+            key: "disturbance.frequency".to_string(),
+            value: fmt_g(f),
+            rule: format!(
+                "too fast: the integrator follows each cycle of the drift, t_end · frequency = {} · {} = {} cycles, more than simulation.max_steps = {} (lower the frequency, shorten t_end or raise simulation.max_steps)",
+                fmt_g(options.t_end),
+                fmt_g(f),
+                fmt_g(cycles),
+                options.max_steps
+            ),
+        });
+    }
+    let (steps, step_key, step) = forced_steps(problem, options);
+    if steps <= options.max_steps as f64 {
+        return Ok(());
+    }
+    let what = if problem.digital.is_some() {
+        "the digital loop moves one arc per sample period"
+    } else {
+        "the integrator's steps are at most simulation.h_max long"
+    };
+    let (key, value) = if options.t_end > SimOptions::default().t_end {
+        ("simulation.t_end", options.t_end)
+    } else {
+        (step_key, step)
+    };
+    Err(LimitError {
+        key: key.to_string(),
+        value: fmt_g(value),
+        rule: format!(
+            "too many steps: {what}, so t_end / {step_key} = {} / {} needs at least {} steps, more than simulation.max_steps = {} (shorten t_end, raise {step_key} or raise simulation.max_steps)",
+            fmt_g(options.t_end),
+            fmt_g(step),
+            fmt_g(steps),
+            options.max_steps
+        ),
+    })
+}
+
+/// Refuses settings too stiff for the step budget ([`estimate_steps`]).
+fn check_stiffness(problem: &Problem, options: &SimOptions) -> Result<(), LimitError> {
     let est = estimate_steps(problem, options);
     let budget = options.max_steps as f64;
     if est.steps <= budget {
@@ -287,6 +395,7 @@ fn check_magnitudes(problem: &Problem) -> Result<(), LimitError> {
         ("robot.d", r.d, "m"),
         ("robot.x0", r.initial.m.x, "m"),
         ("robot.y0", r.initial.m.y, "m"),
+        ("robot.theta0", r.initial.theta, "rad"),
     ];
     match &problem.reference {
         Reference::PaperCircle => {}
@@ -294,12 +403,13 @@ fn check_magnitudes(problem: &Problem) -> Result<(), LimitError> {
             center,
             radius,
             rate,
-            ..
+            phase,
         } => values.extend([
             ("reference.center", center.x, "m"),
             ("reference.center", center.y, "m"),
             ("reference.radius", *radius, "m"),
             ("reference.rate", *rate, "rad/s"),
+            ("reference.phase", *phase, "rad"),
         ]),
         Reference::Line { start, velocity } => values.extend([
             ("reference.start", start.x, "m"),
@@ -312,22 +422,71 @@ fn check_magnitudes(problem: &Problem) -> Result<(), LimitError> {
             half_width,
             height,
             rate,
-            ..
+            phase,
         } => values.extend([
             ("reference.center", center.x, "m"),
             ("reference.center", center.y, "m"),
             ("reference.half_width", *half_width, "m"),
             ("reference.height", *height, "m"),
             ("reference.rate", *rate, "rad/s"),
+            ("reference.phase", *phase, "rad"),
         ]),
     }
+    if let Some(a) = &problem.actuators {
+        for (key, value, unit) in [
+            ("actuators.v_limit", a.v_limit, "m/s"),
+            ("actuators.omega_limit", a.omega_limit, "rad/s"),
+            ("actuators.wheel_radius", a.wheels.map(|w| w.radius), "m"),
+            ("actuators.track", a.wheels.map(|w| w.track), "m"),
+            ("actuators.wheel_limit", a.wheels.map(|w| w.limit), "rad/s"),
+            ("actuators.v_gain", Some(a.v_gain), ""),
+            ("actuators.omega_gain", Some(a.omega_gain), ""),
+        ] {
+            if let Some(value) = value {
+                values.push((key, value, unit));
+            }
+        }
+    }
+    if let Some(w) = &problem.disturbance {
+        values.extend([
+            ("disturbance.vx", w.vx, "m/s"),
+            ("disturbance.vy", w.vy, "m/s"),
+            ("disturbance.omega", w.omega, "rad/s"),
+            ("disturbance.vx_amp", w.vx_amp, "m/s"),
+            ("disturbance.vy_amp", w.vy_amp, "m/s"),
+            ("disturbance.frequency", w.frequency, "Hz"),
+        ]);
+    }
+    if let Some(g) = &problem.digital {
+        values.extend([
+            ("digital.noise_position", g.noise_position, "m"),
+            ("digital.noise_heading", g.noise_heading, "rad"),
+        ]);
+    }
+    first_too_large(values)
+}
+
+/// The controller's factors on ẽ: k1, k2 (1/s) and ρ (1/m). Checked after
+/// the step estimate, which refuses a stiff gain with the reason it costs.
+fn check_gain_magnitudes(problem: &Problem) -> Result<(), LimitError> {
+    let c = &problem.controller;
+    first_too_large(vec![
+        ("controller.k1", c.k1, "1/s"),
+        ("controller.k2", c.k2, "1/s"),
+        ("controller.rho", c.rho, "1/m"),
+    ])
+}
+
+/// The first of `values` (key, value, unit) beyond [`MAX_MAGNITUDE`].
+fn first_too_large(values: Vec<(&str, f64, &str)>) -> Result<(), LimitError> {
     for (key, value, unit) in values {
         if value.abs() > MAX_MAGNITUDE {
             return Err(LimitError {
                 key: key.to_string(),
                 value: fmt_g(value),
                 rule: format!(
-                    "magnitude must be ≤ {MAX_MAGNITUDE:e} {unit} (larger values overflow the products the simulation forms, such as V = ½|ẽ|² and the gains times ẽ)"
+                    "magnitude must be ≤ {MAX_MAGNITUDE:e}{}{unit} (larger values overflow the products the simulation forms, such as V = ½|ẽ|² and the gains times ẽ)",
+                    if unit.is_empty() { "" } else { " " }
                 ),
             });
         }
@@ -344,21 +503,6 @@ mod tests {
     fn paper(sets: &[&str]) -> Result<Scenario, crate::scenario::ScenarioError> {
         let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
         Scenario::from_toml_str(crate::scenario::PAPER_TOML, "paper", &sets)
-    }
-
-    #[test]
-    fn numbers_print_short() {
-        assert_eq!(fmt_g(1e9), "1e9");
-        assert_eq!(fmt_g(1.0163e9), "1.016e9");
-        assert_eq!(fmt_g(-2e-9), "-2e-9");
-        assert_eq!(fmt_g(0.07), "0.07");
-        assert_eq!(fmt_g(20.0), "20");
-        // The switch to exponents: at 1e5 and up, and below 1e-3.
-        assert_eq!(fmt_g(1e5), "1e5");
-        assert_eq!(fmt_g(99999.0), "99999");
-        assert_eq!(fmt_g(1e-3), "0.001");
-        assert_eq!(fmt_g(9.99e-4), "9.99e-4");
-        assert_eq!(fmt_g(0.0), "0");
     }
 
     /// Starting outside Ωρ, the estimate is the module's sum of time scales:

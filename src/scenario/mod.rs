@@ -22,8 +22,8 @@ mod schema;
 
 use std::path::{Path, PathBuf};
 
-pub use schema::ALIASES;
 use schema::{keys_of_kind, FileScenario, KNOWN_KEYS};
+pub use schema::{seed_rule, ALIASES, MAX_SEED, MIN_ATOL};
 
 use crate::sim::{Problem, SimOptions};
 
@@ -198,11 +198,21 @@ impl Scenario {
                 .span()
                 .map(|span| line_column(text, span.start))
                 .unwrap_or((1, 1));
+            let message = e.message().trim();
+            // Name the key the line sets, if it is one of ours; a seed out
+            // of range gets the seeds' rule.
+            let message = match key_at(text, line) {
+                Some(key) if key.ends_with(".seed") && message.contains("integer") => {
+                    format!("{key} {}", seed_rule())
+                }
+                Some(key) => format!("{key}: {message}"),
+                None => message.to_string(),
+            };
             ScenarioError::Parse {
                 origin: origin.to_string(),
                 line,
                 column,
-                message: e.message().trim().to_string(),
+                message,
             }
         };
         // First pass with spans: syntax, unknown keys and types in the file.
@@ -220,7 +230,8 @@ impl Scenario {
                         reason: e
                             .message()
                             .trim()
-                            .replace("expected f64", "expected a number"),
+                            .replace("expected f64", "expected a number")
+                            .replace("expected i64", "expected an integer"),
                     });
                 }
             }
@@ -356,7 +367,8 @@ impl Template {
                     reason: e
                         .message()
                         .trim()
-                        .replace("expected f64", "expected a number"),
+                        .replace("expected f64", "expected a number")
+                        .replace("expected i64", "expected an integer"),
                 });
             }
         };
@@ -386,6 +398,26 @@ pub fn known_keys() -> &'static [&'static str] {
     KNOWN_KEYS
 }
 
+/// The known dotted key that line `line` (1-based) of `text` sets: its
+/// `key =` under the last `[section]` header above it.
+fn key_at(text: &str, line: usize) -> Option<&'static str> {
+    let lines: Vec<&str> = text.lines().collect();
+    let here = lines.get(line.checked_sub(1)?)?;
+    let (key, _) = here.split_once('=')?;
+    let key = key.trim();
+    let section = lines[..line - 1]
+        .iter()
+        .rev()
+        .map(|l| l.trim())
+        .find(|l| l.starts_with('[') && l.ends_with(']'))
+        .map(|l| l.trim_matches(['[', ']']).trim());
+    let dotted = match section {
+        Some(section) => format!("{section}.{key}"),
+        None => key.to_string(),
+    };
+    KNOWN_KEYS.iter().find(|k| **k == dotted).copied()
+}
+
 fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let before = &text[..offset.min(text.len())];
     let line = before.matches('\n').count() + 1;
@@ -393,21 +425,94 @@ fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, column)
 }
 
+/// What the short key `seed` stands for in `table`: the seed of its one
+/// random source, `schedule.seed` for a random schedule's widths or
+/// `digital.seed` for a digital controller's noise; refused where the
+/// scenario has both or neither.
+fn seed_key(table: &toml::Table) -> Result<&'static str, String> {
+    let random = table
+        .get("schedule")
+        .and_then(|s| s.get("kind"))
+        .and_then(toml::Value::as_str)
+        == Some("random");
+    let digital = table.contains_key("digital");
+    match (random, digital) {
+        (true, false) => Ok("schedule.seed"),
+        (false, true) => Ok("digital.seed"),
+        (true, true) => Err(
+            "the short key `seed` is ambiguous here: the schedule is random and there is a [digital] controller; use schedule.seed (the widths) or digital.seed (the measurement noise)".into(),
+        ),
+        (false, false) => Err(
+            "the short key `seed` stands for schedule.seed (a random schedule's widths) or digital.seed (a [digital] controller's noise), and this scenario has neither".into(),
+        ),
+    }
+}
+
+/// The short keys `--set` accepts, space-separated, for help texts: the
+/// keys of [`ALIASES`], in their order.
+///
+/// ```
+/// let keys = intertrack::scenario::short_keys();
+/// assert!(keys.starts_with("k1 k2 rho") && keys.contains(" delay"));
+/// ```
+pub fn short_keys() -> String {
+    let keys: Vec<&str> = ALIASES.iter().map(|(alias, _)| *alias).collect();
+    keys.join(" ")
+}
+
+/// `text` with its control characters escaped (`\n`, `\t`, `\u{1b}`), so
+/// that a message quoting it stays on one line.
+fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
+}
+
+/// Whether `text` is written as a decimal integer (a sign, digits and `_`),
+/// whatever its size.
+fn looks_like_an_integer(text: &str) -> bool {
+    let digits = text.strip_prefix(['+', '-']).unwrap_or(text);
+    !digits.is_empty()
+        && digits.starts_with(|c: char| c.is_ascii_digit())
+        && digits.chars().all(|c| c.is_ascii_digit() || c == '_')
+}
+
 /// Applies one `KEY=VALUE` override to a parsed document.
 fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     let bad = |reason: String| ScenarioError::BadSet {
-        arg: arg.to_string(),
+        arg: one_line(arg),
         reason,
     };
+    // One override is one line: a line break (or any control character but
+    // a tab) would make the TOML snippet below more than one `key = value`.
+    if let Some(c) = arg.chars().find(|&c| c.is_control() && c != '\t') {
+        return Err(bad(format!(
+            "contains {}: give one KEY=VALUE per --set, on one line",
+            match c {
+                '\n' | '\r' => "a line break".to_string(),
+                c => format!("the control character U+{:04X}", c as u32),
+            }
+        )));
+    }
     let Some((key, value)) = arg.split_once('=') else {
         return Err(bad("expected KEY=VALUE, e.g. --set rho=9.8".into()));
     };
     let key = key.trim();
     let value = value.trim();
-    let dotted = ALIASES
-        .iter()
-        .find(|(alias, _)| *alias == key)
-        .map_or(key, |(_, full)| *full);
+    let dotted = if key == "seed" {
+        seed_key(table).map_err(bad)?
+    } else {
+        ALIASES
+            .iter()
+            .find(|(alias, _)| *alias == key)
+            .map_or(key, |(_, full)| *full)
+    };
     if !KNOWN_KEYS.contains(&dotted) {
         let aliases: Vec<&str> = ALIASES.iter().map(|(a, _)| *a).collect();
         return Err(bad(format!(
@@ -422,9 +527,19 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
     // A TOML value if it parses as one (numbers, booleans, arrays, nan, inf),
     // otherwise a bare word such as `disc`.
     let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or(toml::Value::String(value.to_string())),
+        Ok(mut t) => match (t.remove("v"), t.is_empty()) {
+            (Some(v), true) => v,
+            // `1 [robot]`-like text that TOML reads as more than one value.
+            _ => return Err(bad(format!("`{value}` is not one value"))),
+        },
+        Err(_) if looks_like_an_integer(value) => {
+            let rule = if dotted.ends_with(".seed") {
+                format!("{dotted} {}", seed_rule())
+            } else {
+                format!("a TOML integer must be in {}..={}", i64::MIN, i64::MAX)
+            };
+            return Err(bad(format!("`{value}` is out of range: {rule}")));
+        }
         Err(_) => toml::Value::String(value.to_string()),
     };
     let Some((section, field)) = dotted.split_once('.') else {

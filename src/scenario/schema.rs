@@ -5,8 +5,8 @@ use serde::Deserialize;
 
 use super::{Scenario, ScenarioError};
 use crate::sim::{
-    Actuators, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference, Robot,
-    Saturation, Schedule, SimOptions, SwitchingSet, Wheels,
+    Actuators, Approx, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference,
+    Robot, Saturation, Schedule, Short, SimOptions, SwitchingSet, Wheels,
 };
 
 /// Every key a scenario file may contain, dotted.
@@ -68,6 +68,9 @@ pub const KNOWN_KEYS: &[&str] = &[
 ];
 
 /// Short names accepted by `--set`, and the dotted keys they stand for.
+/// `seed` is the exception: `--set` reads it as the seed of the scenario's
+/// random source, `schedule.seed` for a random schedule, `digital.seed` for
+/// a digital controller (and refuses it where there are both or neither).
 pub const ALIASES: &[(&str, &str)] = &[
     ("k1", "controller.k1"),
     ("k2", "controller.k2"),
@@ -105,6 +108,23 @@ pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]
         ("schedule", "random") => &["period", "width_min", "width_max", "seed"],
         _ => return None,
     })
+}
+
+/// The smallest `simulation.atol` accepted: the step-size control compares
+/// each step's error estimate with atol + rtol·|y|, and for a component of
+/// the state near 0 the estimate's rounding noise (about 1e-16·h·|ẏ|) must
+/// stay below it; with rtol ≥ 1e-14 (its own lower bound) this keeps every
+/// step acceptable.
+pub const MIN_ATOL: f64 = 1e-15;
+
+/// The largest seed (`schedule.seed`, `digital.seed`, `montecarlo --seed`
+/// plus its runs): the largest TOML integer, 2⁶³ − 1, so that every seed
+/// can be written in a scenario file and read back.
+pub const MAX_SEED: u64 = i64::MAX as u64;
+
+/// The rule every seed obeys, for messages.
+pub fn seed_rule() -> String {
+    format!("must be an integer in 0..={MAX_SEED} (a TOML integer ≥ 0)")
 }
 
 /// Most samples a run may write (10 million rows).
@@ -157,7 +177,7 @@ struct FileDigital {
     delay: Option<f64>,
     noise_position: Option<f64>,
     noise_heading: Option<f64>,
-    seed: Option<u64>,
+    seed: Option<i64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -206,7 +226,7 @@ struct FileSchedule {
     widths: Option<Vec<f64>>,
     width_min: Option<f64>,
     width_max: Option<f64>,
-    seed: Option<u64>,
+    seed: Option<i64>,
 }
 
 #[derive(Deserialize, Debug, Default)]
@@ -218,7 +238,7 @@ struct FileSimulation {
     atol: Option<f64>,
     settle_tol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: Option<u64>,
+    max_steps: Option<i64>,
 }
 
 /// Collects validation failures for one origin.
@@ -245,7 +265,7 @@ impl Check<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(key, v, "must be a finite number"))
+            Err(self.fail(key, Short(v), "must be a finite number"))
         }
     }
 
@@ -254,8 +274,13 @@ impl Check<'_> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, v, "must be > 0"))
+            Err(self.fail(key, Short(v), "must be > 0"))
         }
+    }
+
+    /// A seed: a TOML integer ≥ 0, so in 0..=[`MAX_SEED`].
+    fn seed(&self, key: &str, v: i64) -> Result<u64, ScenarioError> {
+        u64::try_from(v).map_err(|_| self.fail(key, v, seed_rule()))
     }
 
     fn vec2(&self, key: &str, v: [f64; 2]) -> Result<Vec2, ScenarioError> {
@@ -303,7 +328,7 @@ impl FileScenario {
         let r = &self.robot;
         let d = c.finite("robot.d", r.d)?;
         if d == 0.0 {
-            return Err(c.fail("robot.d", d, "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)"));
+            return Err(c.fail("robot.d", Short(d), "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)"));
         }
         let initial = Pose {
             m: Vec2::new(c.finite("robot.x0", r.x0)?, c.finite("robot.y0", r.y0)?),
@@ -448,8 +473,8 @@ impl FileScenario {
             } else {
                 Err(c.fail(
                     key,
-                    w,
-                    format!("must satisfy 0 < width < period (= {period})"),
+                    Short(w),
+                    format!("must satisfy 0 < width < period (= {})", Short(period)),
                 ))
             }
         };
@@ -510,15 +535,15 @@ impl FileScenario {
                 if min > max {
                     return Err(c.fail(
                         "schedule.width_max",
-                        max,
-                        format!("must be ≥ schedule.width_min (= {min})"),
+                        Short(max),
+                        format!("must be ≥ schedule.width_min (= {})", Short(min)),
                     ));
                 }
                 Schedule::Random {
                     period,
                     min,
                     max,
-                    seed: s.seed.unwrap_or(0),
+                    seed: c.seed("schedule.seed", s.seed.unwrap_or(0))?,
                 }
             }
             other => {
@@ -535,7 +560,7 @@ impl FileScenario {
         let m = &self.simulation;
         let t_end = c.positive("simulation.t_end", m.t_end.unwrap_or(defaults.t_end))?;
         if t_end > 1e6 {
-            return Err(c.fail("simulation.t_end", t_end, "must be ≤ 1e6 s"));
+            return Err(c.fail("simulation.t_end", Short(t_end), "must be ≤ 1e6 s"));
         }
         let sample_dt = c.positive(
             "simulation.sample_dt",
@@ -543,18 +568,29 @@ impl FileScenario {
         )?;
         let rtol = c.positive("simulation.rtol", m.rtol.unwrap_or(defaults.rtol))?;
         if !(1e-14..=1e-2).contains(&rtol) {
-            return Err(c.fail("simulation.rtol", rtol, "must be in [1e-14, 1e-2]"));
+            return Err(c.fail("simulation.rtol", Short(rtol), "must be in [1e-14, 1e-2]"));
         }
         let atol = c.positive("simulation.atol", m.atol.unwrap_or(defaults.atol))?;
+        if atol < MIN_ATOL {
+            return Err(c.fail(
+                "simulation.atol",
+                Short(atol),
+                format!("must be ≥ {MIN_ATOL:e} (below it the error estimate of a state component near 0 is rounding noise, and no step is accepted)"),
+            ));
+        }
         let settle_tol = c.positive(
             "simulation.settle_tol",
             m.settle_tol.unwrap_or(defaults.settle_tol),
         )?;
         let h_max = c.positive("simulation.h_max", m.h_max.unwrap_or(defaults.h_max))?;
-        let max_steps = m.max_steps.unwrap_or(defaults.max_steps);
-        if max_steps == 0 {
-            return Err(c.fail("simulation.max_steps", 0, "must be ≥ 1"));
-        }
+        // A TOML integer, so at most 2⁶³ − 1 (a larger one is no TOML).
+        let max_steps = match m.max_steps {
+            None => defaults.max_steps,
+            Some(n) => u64::try_from(n)
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| c.fail("simulation.max_steps", n, "must be ≥ 1"))?,
+        };
         let options = SimOptions {
             t_end,
             sample_dt,
@@ -568,9 +604,15 @@ impl FileScenario {
         if n > MAX_SAMPLES as f64 {
             return Err(c.fail(
                 "simulation.sample_dt",
-                sample_dt,
+                Short(sample_dt),
                 format!(
-                    "gives {n:.0} samples over t_end = {t_end} s; at most {MAX_SAMPLES} are allowed"
+                    "gives {} samples over t_end = {} s; at most {MAX_SAMPLES} are allowed",
+                    if n < 1e16 {
+                        format!("{n:.0}")
+                    } else {
+                        Approx(n).to_string()
+                    },
+                    Short(t_end)
                 ),
             ));
         }
@@ -669,7 +711,11 @@ impl FileDisturbance {
         let f = |key: &str, v: Option<f64>| c.finite(key, v.unwrap_or(0.0));
         let frequency = f("disturbance.frequency", self.frequency)?;
         if frequency < 0.0 {
-            return Err(c.fail("disturbance.frequency", frequency, "must be ≥ 0 (Hz)"));
+            return Err(c.fail(
+                "disturbance.frequency",
+                Short(frequency),
+                "must be ≥ 0 (Hz)",
+            ));
         }
         Ok(Disturbance {
             vx: f("disturbance.vx", self.vx)?,
@@ -693,19 +739,22 @@ impl FileDigital {
         let ts = c.positive("digital.sample_period", ts)?;
         let delay = c.finite("digital.delay", self.delay.unwrap_or(0.0))?;
         if delay < 0.0 {
-            return Err(c.fail("digital.delay", delay, "must be ≥ 0 (s)"));
+            return Err(c.fail("digital.delay", Short(delay), "must be ≥ 0 (s)"));
         }
         if delay > 100.0 * ts {
             return Err(c.fail(
                 "digital.delay",
-                delay,
-                format!("must be ≤ 100·digital.sample_period (= {})", 100.0 * ts),
+                Short(delay),
+                format!(
+                    "must be ≤ 100·digital.sample_period (= {})",
+                    Short(100.0 * ts)
+                ),
             ));
         }
         let sigma = |key: &str, v: Option<f64>| -> Result<f64, ScenarioError> {
             let v = c.finite(key, v.unwrap_or(0.0))?;
             if v < 0.0 {
-                Err(c.fail(key, v, "must be ≥ 0 (a standard deviation)"))
+                Err(c.fail(key, Short(v), "must be ≥ 0 (a standard deviation)"))
             } else {
                 Ok(v)
             }
@@ -715,7 +764,7 @@ impl FileDigital {
             delay,
             noise_position: sigma("digital.noise_position", self.noise_position)?,
             noise_heading: sigma("digital.noise_heading", self.noise_heading)?,
-            seed: self.seed.unwrap_or(1),
+            seed: c.seed("digital.seed", self.seed.unwrap_or(1))?,
         })
     }
 }
