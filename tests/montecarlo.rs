@@ -209,11 +209,12 @@ fn bad_input_exits_2_naming_the_argument_and_writes_nothing() {
                     "--runs",
                     "3",
                     "--seed",
-                    "18446744073709551615",
+                    "9223372036854775807",
                 ],
             ]
             .concat(),
-            "--seed 18446744073709551615",
+            // S + N − 1 past the largest seed (a TOML integer).
+            "--seed 9223372036854775807",
         ),
         (
             vec![

@@ -1,6 +1,7 @@
 //! Sweep axes: `KEY=LO:HI:N`, linear or logarithmic.
 
 use super::AtlasError;
+use crate::sim::Short;
 
 /// Most cells along one axis.
 pub const MAX_AXIS_CELLS: usize = 4096;
@@ -66,10 +67,17 @@ impl Axis {
             return Err(bad(format!("N = {n}: must be in 2..={MAX_AXIS_CELLS}")));
         }
         if lo >= hi {
-            return Err(bad(format!("LO = {lo} must be < HI = {hi}")));
+            return Err(bad(format!(
+                "LO = {} must be < HI = {}",
+                Short(lo),
+                Short(hi)
+            )));
         }
         if log && lo <= 0.0 {
-            return Err(bad(format!("a logarithmic axis needs LO > 0 (LO = {lo})")));
+            return Err(bad(format!(
+                "a logarithmic axis needs LO > 0 (LO = {})",
+                Short(lo)
+            )));
         }
         Ok(Axis {
             key: key.to_string(),
@@ -113,7 +121,13 @@ impl Axis {
 
     /// The argument as typed: `KEY=LO:HI:N`.
     pub fn spec(&self) -> String {
-        format!("{}={}:{}:{}", self.key, self.lo, self.hi, self.n)
+        format!(
+            "{}={}:{}:{}",
+            self.key,
+            Short(self.lo),
+            Short(self.hi),
+            self.n
+        )
     }
 }
 

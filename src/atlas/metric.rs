@@ -25,10 +25,15 @@ pub enum Metric {
     TimeSliding,
     /// Worst per-period contraction V((k+1)T)/V(kT).
     WorstRatio,
+    /// (3.3) as printed holds: 1, or 0.
+    HoldsPrinted,
+    /// (3.3) as the proof needs holds: 1, or 0.
+    HoldsProof,
 }
 
 impl Metric {
-    /// Every metric, in CSV column order.
+    /// The summary metrics, in CSV column order (the app's choices;
+    /// [`Metric::ACCEPTED`] adds the verdicts of (3.3)).
     pub const ALL: [Metric; 10] = [
         Metric::FirstEntryTime,
         Metric::SettlingTime,
@@ -41,6 +46,29 @@ impl Metric {
         Metric::TimeSliding,
         Metric::WorstRatio,
     ];
+
+    /// Every `--metric` value: each numeric CSV column, in column order
+    /// (the summary metrics of [`Metric::ALL`], then the two verdicts of
+    /// (3.3) as 1 or 0).
+    pub const ACCEPTED: [Metric; 12] = [
+        Metric::FirstEntryTime,
+        Metric::SettlingTime,
+        Metric::ActiveFraction,
+        Metric::EffortL2,
+        Metric::EffortL1,
+        Metric::PeakV,
+        Metric::PeakOmega,
+        Metric::Switches,
+        Metric::TimeSliding,
+        Metric::WorstRatio,
+        Metric::HoldsPrinted,
+        Metric::HoldsProof,
+    ];
+
+    /// The accepted `--metric` names, space-separated (for help texts).
+    pub fn names() -> String {
+        Metric::ACCEPTED.map(Metric::name).join(" ")
+    }
 
     /// The CSV column name (also the `--metric` value).
     pub fn name(self) -> &'static str {
@@ -55,6 +83,8 @@ impl Metric {
             Metric::Switches => "switches",
             Metric::TimeSliding => "time_sliding",
             Metric::WorstRatio => "worst_ratio",
+            Metric::HoldsPrinted => "holds_printed",
+            Metric::HoldsProof => "holds_proof",
         }
     }
 
@@ -71,20 +101,26 @@ impl Metric {
             Metric::Switches => "mode switches",
             Metric::TimeSliding => "time sliding on ∂Ωρ [s]",
             Metric::WorstRatio => "worst V((k+1)T)/V(kT)",
+            Metric::HoldsPrinted => "(3.3) as printed holds [1 yes, 0 no]",
+            Metric::HoldsProof => "(3.3) as the proof needs holds [1 yes, 0 no]",
         }
     }
 
     /// Parses a `--metric` name.
     pub fn parse(text: &str) -> Result<Metric, AtlasError> {
-        Metric::ALL
+        Metric::ACCEPTED
             .into_iter()
             .find(|m| m.name() == text)
             .ok_or_else(|| AtlasError::BadArgument {
                 arg: format!("--metric {text}"),
-                rule: format!(
-                    "unknown metric; use one of {}",
-                    Metric::ALL.map(Metric::name).join(" ")
-                ),
+                rule: if text == "status" {
+                    format!(
+                        "`status` is not a number (it is settled, entered, outside, failed or invalid; the heatmap marks failed and invalid cells whatever the metric); colour by one of {}",
+                        Metric::names()
+                    )
+                } else {
+                    format!("unknown metric; use one of {}", Metric::names())
+                },
             })
     }
 
@@ -116,6 +152,8 @@ impl Metric {
             Metric::Switches => Some(s.switches as f64),
             Metric::TimeSliding => Some(s.time_sliding),
             Metric::WorstRatio => s.worst_ratio,
+            Metric::HoldsPrinted => Some(f64::from(u8::from(s.holds_printed))),
+            Metric::HoldsProof => Some(f64::from(u8::from(s.holds_proof))),
         }
     }
 }

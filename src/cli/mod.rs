@@ -58,7 +58,7 @@ enum Command {
     /// theorem check goes to stderr (or to --json FILE).
     Simulate(SimulateArgs),
     /// Print the theorem check (condition (3.3) read two ways) and the metrics.
-    Check(ScenarioArgs),
+    Check(CheckArgs),
     /// Render frames offscreen (no display needed): PNG, frame directory, GIF,
     /// APNG, or MP4 through ffmpeg.
     ///
@@ -70,12 +70,7 @@ enum Command {
     /// Map where and how well the law works over one or two parameters (the
     /// atlas): one simulation per cell on every core, a CSV row per cell
     /// (y outer, x inner), and a heatmap against Theorem 1's boundary.
-    ///
-    /// Axes are KEY=LO:HI:N (any numeric --set key, or duty = Δ/T, which sets
-    /// the width to duty × period). Columns: the axis keys, then
-    /// status,first_entry_time,settling_time,active_fraction,effort_l2,
-    /// effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,
-    /// holds_printed,holds_proof. `sweep merge` joins --shard parts.
+    #[command(long_about = sweep::long_about())]
     Sweep(SweepArgs),
     /// Run a digital controller N times over its measurement noise (run i
     /// is `simulate` with digital.seed = S + i) and write percentile bands
@@ -113,14 +108,34 @@ struct ScenarioArgs {
     /// paper's example; a built-in copy is used if the file is not found).
     #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
-    /// Override a scenario value, e.g. --set rho=12 --set schedule.width=0.05.
-    /// Short keys: k1 k2 rho set controller period width schedule seed d x0
-    /// y0 theta0 reference t_end sample_dt; any dotted key works too.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", help = set_help())]
     sets: Vec<String>,
     /// Horizon in seconds (same as --set t_end=SECONDS).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     t_end: Option<String>,
+}
+
+/// The help of `--set`, with every short key (from the scenario's table).
+fn set_help() -> String {
+    format!(
+        "Override a scenario value, e.g. --set rho=12 --set schedule.width=0.05. Short keys: {}; any dotted key works too. `seed` is the scenario's one random source: schedule.seed for a random schedule, digital.seed for a [digital] controller.",
+        crate::scenario::short_keys()
+    )
+}
+
+/// `intertrack check`: the scenario and where the summary goes.
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    intertrack check --set theta0=2\n  \
+    intertrack check --scenario assets/scenarios/printed-only.toml --json summary.json\n\n\
+    Exit codes: 0 success, 2 bad input (nothing written), 1 the simulation could not finish.")]
+struct CheckArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Write the summary as JSON (the same as `simulate --json`) to FILE, or
+    /// - for stdout, instead of the text report.
+    #[arg(long, value_name = "FILE|-")]
+    json: Option<crate::output::Destination>,
 }
 
 /// What went wrong, with its exit code.
@@ -144,7 +159,10 @@ impl From<ScenarioError> for Failure {
 
 /// Runs the CLI with the process arguments; returns the exit code.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return argument_error(&e),
+    };
     let result = match cli.command {
         Some(Command::Simulate(args)) => run_simulate(&args),
         Some(Command::Check(args)) => run_check(&args),
@@ -169,6 +187,44 @@ pub fn main() -> ExitCode {
             ExitCode::from(1)
         }
     }
+}
+
+/// A command line clap refused: its one-line error and, where clap has one,
+/// its tip, then exit 2; `--help` and `--version` print in full, exit 0.
+fn argument_error(e: &clap::Error) -> ExitCode {
+    if !e.use_stderr() {
+        // --help, --version: not an error.
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    eprint!("{}", short_clap_error(&e.render().to_string()));
+    ExitCode::from(2)
+}
+
+/// clap's rendered error (3 to 7 lines: error, tip, usage, pointer to
+/// --help) cut to the error and its first tip, if any, one line each.
+fn short_clap_error(rendered: &str) -> String {
+    // The error is the first paragraph (a list of missing arguments follows
+    // its line, indented): joined into one line.
+    let error: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let mut out = if error.is_empty() {
+        "error: invalid arguments".to_string()
+    } else {
+        error.join(" ")
+    };
+    out.push('\n');
+    if let Some(tip) = rendered
+        .lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("tip:"))
+    {
+        out.push_str(&format!("  {tip}\n"));
+    }
+    out
 }
 
 /// The base scenario as a template: `--scenario`, else the default file,

@@ -23,8 +23,9 @@ pub(super) struct MonteCarloArgs {
     /// Number of runs N ≥ 1; run i uses the noise seed S + i.
     #[arg(long, value_name = "N")]
     pub(super) runs: usize,
-    /// Base noise seed S (default: the scenario's digital.seed).
-    #[arg(long, value_name = "S")]
+    /// Base noise seed S, an integer in 0..=9223372036854775807 with
+    /// S + N − 1 in that range too (default: the scenario's digital.seed).
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seed)]
     pub(super) seed: Option<u64>,
     /// Output sample step in seconds (same as --set sample_dt=SECONDS).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
@@ -41,6 +42,21 @@ pub(super) struct MonteCarloArgs {
     /// No progress bar, no note and no summary.
     #[arg(long, short)]
     pub(super) quiet: bool,
+}
+
+/// `--seed S`: a seed in the range of `digital.seed` (see
+/// [`MAX_SEED`](crate::scenario::MAX_SEED)).
+fn parse_seed(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|&s| s <= crate::scenario::MAX_SEED)
+        .ok_or_else(|| {
+            format!(
+                "must be a non-negative integer, at most {} (the range of digital.seed)",
+                crate::scenario::MAX_SEED
+            )
+        })
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {

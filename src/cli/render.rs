@@ -6,6 +6,12 @@ use super::{load, parse_size, Failure, ScenarioArgs};
 use crate::output::Destination;
 
 #[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    intertrack render --out frame.png\n  \
+    intertrack render --scenario assets/scenarios/sliding.toml --time 1.5 --view phase --out phase.png\n  \
+    intertrack render --scenario assets/scenarios/intermittent.toml --from 0 --to 5 --fps 20 --out run.gif\n  \
+    intertrack render --from 0 --to 2 --out frames/\n\n\
+    Exit codes: 0 success, 2 bad input (nothing written), 1 the simulation or the rendering could not finish.")]
 pub(super) struct RenderArgs {
     #[command(flatten)]
     pub(super) scenario: ScenarioArgs,

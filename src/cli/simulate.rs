@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 
-use super::{load, Failure, ScenarioArgs};
+use super::{load, CheckArgs, Failure, ScenarioArgs};
 use crate::output::{self, Destination};
 use crate::scenario::Scenario;
 use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink};
@@ -206,10 +206,25 @@ impl SampleSink for Progress<'_> {
     }
 }
 
-pub(super) fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
-    let scenario = load(args, &[])?;
+pub(super) fn run_check(args: &CheckArgs) -> Result<(), Failure> {
+    let scenario = load(&args.scenario, &[])?;
+    if let Some(json) = &args.json {
+        json.check()?;
+    }
     let run = run(&scenario)?;
-    print!("{}", report(&scenario, &run));
+    match &args.json {
+        Some(json) => write_summary_json(json, &run)?,
+        None => print!("{}", report(&scenario, &run)),
+    }
+    Ok(())
+}
+
+/// `simulate --json`'s summary of `run` (the same text), written to `json`.
+fn write_summary_json(json: &Destination, run: &Run) -> Result<(), Failure> {
+    let mut text = serde_json::to_string_pretty(&output::summary_json(run))
+        .map_err(|e| Failure::Run(e.into()))?;
+    text.push('\n');
+    json.write_all(text.as_bytes())?;
     Ok(())
 }
 

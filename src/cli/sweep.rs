@@ -9,6 +9,7 @@ use clap::{Args, Subcommand};
 use super::{load_template, parse_size, with_progress_bar, Failure, ScenarioArgs};
 use crate::atlas::{self, table, Axis, Cell, Metric, Progress, Shard, Status, Sweep};
 use crate::output::{self, Destination};
+use crate::sim::Short;
 
 /// `intertrack sweep …`
 #[derive(Args, Debug)]
@@ -44,8 +45,7 @@ pub(super) struct SweepArgs {
     /// - for stdout.
     #[arg(long, value_name = "FILE.png|-")]
     pub(super) png: Option<Destination>,
-    /// The metric of the heatmap (a CSV column name).
-    #[arg(long, value_name = "NAME", default_value = "settling_time")]
+    #[arg(long, value_name = "NAME", default_value = "settling_time", help = metric_help())]
     pub(super) metric: String,
     /// PNG size in pixels.
     #[arg(long, value_name = "WxH", default_value = "1000x800", value_parser = parse_size)]
@@ -79,12 +79,30 @@ pub(super) struct MergeArgs {
     /// Draw the heatmap of --metric to this PNG; - for stdout.
     #[arg(long, value_name = "FILE.png|-")]
     pub(super) png: Option<Destination>,
-    /// The metric of the heatmap.
-    #[arg(long, value_name = "NAME", default_value = "settling_time")]
+    #[arg(long, value_name = "NAME", default_value = "settling_time", help = metric_help())]
     pub(super) metric: String,
     /// PNG size in pixels.
     #[arg(long, value_name = "WxH", default_value = "1000x800", value_parser = parse_size)]
     pub(super) size: [u32; 2],
+}
+
+/// The help of `--metric`: exactly the names [`Metric::parse`] accepts.
+fn metric_help() -> String {
+    format!(
+        "The metric of the heatmap, a numeric CSV column: {} (holds_*: 1 or 0). Failed and invalid cells are marked whatever the metric",
+        Metric::names()
+    )
+}
+
+/// The long help of `intertrack sweep`, with the CSV header's columns as
+/// they are written (after the axis keys).
+pub(super) fn long_about() -> String {
+    format!(
+        "Map where and how well the law works over one or two parameters (the atlas): one simulation per cell on every core, a CSV row per cell (y outer, x inner), and a heatmap against Theorem 1's boundary.\n\n\
+         Axes are KEY=LO:HI:N (any numeric --set key, or duty = Δ/T, which sets the width to duty × period). `sweep merge` joins --shard parts.\n\n\
+         Columns: the axis keys (x, then y), then\n{}",
+        table::METRIC_COLUMNS
+    )
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {
@@ -226,11 +244,13 @@ fn report_reasons(sweep: &Sweep, first: usize, cells: &[Cell]) {
         let (x, y) = sweep.values(i);
         let at = match y {
             Some(y) => format!(
-                "{}={x}, {}={y}",
+                "{}={}, {}={}",
                 sweep.x.key,
-                sweep.y.as_ref().map_or("", |a| a.key.as_str())
+                Short(x),
+                sweep.y.as_ref().map_or("", |a| a.key.as_str()),
+                Short(y)
             ),
-            None => format!("{}={x}", sweep.x.key),
+            None => format!("{}={}", sweep.x.key, Short(x)),
         };
         eprintln!("warning: {n} cell(s) {status}, first at {at}: {reason}");
     }

@@ -19,7 +19,7 @@ use crate::render::{
 pub mod atlas;
 
 use crate::scenario::Scenario;
-use crate::sim::{simulate_into, Mode, Run, SimError, SwitchingSet};
+use crate::sim::{simulate_into, Mode, Run, Short, SimError, SwitchingSet};
 
 /// Why a headless render failed.
 #[derive(Debug, thiserror::Error)]
@@ -232,20 +232,27 @@ pub fn frame_times(times: FrameTimes, t_end: f64) -> Result<Vec<f64>, HeadlessEr
     match times {
         FrameTimes::At(t) => {
             if !(t.is_finite() && (0.0..=t_end).contains(&t)) {
-                return bad(format!("--time {t}: must lie in [0, t_end = {t_end}]"));
+                return bad(format!(
+                    "--time {}: must lie in [0, t_end = {}]",
+                    Short(t),
+                    Short(t_end)
+                ));
             }
             Ok(vec![t])
         }
         FrameTimes::Range { from, to, fps } => {
             if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
-                return bad(format!("--fps {fps}: must be in (0, 1000]"));
+                return bad(format!("--fps {}: must be in (0, 1000]", Short(fps)));
             }
             if !(from.is_finite() && from >= 0.0) {
-                return bad(format!("--from {from}: must be ≥ 0"));
+                return bad(format!("--from {}: must be ≥ 0", Short(from)));
             }
             if !(to.is_finite() && to > from && to <= t_end * (1.0 + 1e-12)) {
                 return bad(format!(
-                    "--to {to}: must satisfy --from ({from}) < to ≤ t_end ({t_end})"
+                    "--to {}: must satisfy --from ({}) < to ≤ t_end ({})",
+                    Short(to),
+                    Short(from),
+                    Short(t_end)
                 ));
             }
             let n = ((to - from) * fps + 1e-9).floor() as u64 + 1;
