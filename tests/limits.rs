@@ -205,6 +205,12 @@ fn every_factor_of_the_velocity_or_the_state_is_bounded() {
             .to_string();
         assert!(err.contains(&format!("invalid {key} = -1e308")), "{err}");
     }
+    // The drawn width: `render --set robot.width=1e308` ground on past 20 s
+    // (1e9 renders in 0.4 s).
+    let err = Scenario::shipped("paper", &["robot.width=1e308"])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("invalid robot.width = 1e308"), "{err}");
     // The reference's phase, on the kinds that have one.
     let err = Scenario::shipped(
         "paper",

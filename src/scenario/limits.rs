@@ -5,8 +5,9 @@
 //! Magnitudes: every factor of the velocity ẋ and every part of the state
 //! is at most [`MAX_MAGNITUDE`] in absolute value, so that no product the
 //! simulation forms can overflow: the robot (`robot.d`, `x0`, `y0`,
-//! `theta0`), the reference (`center`, `start`, `radius`, `half_width`,
-//! `height`, `rate`, `velocity`, `phase`), the actuators (`v_limit`,
+//! `theta0`, and the drawn `width`), the reference (`center`, `start`,
+//! `radius`, `half_width`, `height`, `rate`, `velocity`, `phase`), the
+//! actuators (`v_limit`,
 //! `omega_limit`, `wheel_radius`, `track`, `wheel_limit`, `v_gain`,
 //! `omega_gain`), the disturbance (`vx`, `vy`, `omega`, `vx_amp`, `vy_amp`,
 //! `frequency`), the noise (`digital.noise_position`, `noise_heading`) and
@@ -397,6 +398,10 @@ fn check_magnitudes(problem: &Problem) -> Result<(), LimitError> {
         ("robot.y0", r.initial.m.y, "m"),
         ("robot.theta0", r.initial.theta, "rad"),
     ];
+    // The drawn chassis: render scales the scene by it.
+    if let Some(w) = r.width {
+        values.push(("robot.width", w, "m"));
+    }
     match &problem.reference {
         Reference::PaperCircle => {}
         Reference::Circle {
