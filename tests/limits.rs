@@ -301,6 +301,15 @@ fn steps_forced_by_h_max_or_the_sample_period_are_refused_at_once() {
         err.contains("invalid disturbance.frequency = 1e9") && err.contains("2e10 cycles"),
         "{err}"
     );
+    // A fast disturbance turn rate: a step a revolution at least (this one
+    // ground on past 20 s).
+    let err = Scenario::shipped("paper", &["theta0=2", "disturbance.omega=1e9"])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("invalid disturbance.omega = 1e9") && err.contains("revolutions"),
+        "{err}"
+    );
     assert!(
         started.elapsed().as_secs_f64() < 1.0,
         "{:?}",
@@ -318,7 +327,7 @@ fn steps_forced_by_h_max_or_the_sample_period_are_refused_at_once() {
 /// t_end / h_max steps, the digital loop at least t_end / Ts arcs.
 #[test]
 fn the_forced_steps_are_below_the_steps_taken() {
-    use intertrack::scenario::limits::{drift_cycles, forced_steps};
+    use intertrack::scenario::limits::{drift_cycles, forced_steps, turn_revolutions};
     for (scenario, sets) in [
         ("paper", &["t_end=2", "simulation.h_max=1e-3"][..]),
         ("sliding", &["simulation.h_max=0.01"]),
@@ -333,10 +342,18 @@ fn the_forced_steps_are_below_the_steps_taken() {
                 "disturbance.frequency=100",
             ],
         ),
+        ("paper", &["t_end=1", "disturbance.omega=1e3"]),
+        ("paper", &["t_end=1", "theta0=2", "disturbance.omega=-1e4"]),
+        (
+            "paper",
+            &["t_end=1", "controller=continuous", "disturbance.omega=1e4"],
+        ),
     ] {
         let s = Scenario::shipped(scenario, sets).unwrap();
         let (forced, _, _) = forced_steps(&s.problem, &s.options);
-        let forced = forced.max(drift_cycles(&s.problem, &s.options));
+        let forced = forced
+            .max(drift_cycles(&s.problem, &s.options))
+            .max(turn_revolutions(&s.problem, &s.options));
         let run = simulate(&s.problem, &s.options).unwrap();
         assert!(
             forced <= run.stats.accepted as f64,

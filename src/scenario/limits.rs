@@ -18,7 +18,8 @@
 //! takes steps of at most `simulation.h_max`, and the digital loop ends an
 //! arc at every sample instant, so t_end / h_max or t_end / Ts steps at
 //! least; a sinusoidal drift costs the integrator a step a cycle at least
-//! ([`drift_cycles`]).
+//! ([`drift_cycles`]), and a disturbance turn rate a step a revolution
+//! ([`turn_revolutions`]).
 //!
 //! The stiffness estimate is cheap (no simulation) and deliberately a *low*
 //! estimate, so that only runs that would fail anyway after a long grind are
@@ -228,8 +229,30 @@ pub fn drift_cycles(problem: &Problem, options: &SimOptions) -> f64 {
     }
 }
 
+/// Revolutions of the heading that a constant disturbance turn rate
+/// `disturbance.omega` forces on the continuous-time integrator while the
+/// control is surely active (a step each at least; measured: 10 to 26):
+/// |ω|/2π over t_end, or over the on phases' share Δ_min/T of it for the
+/// intermittent law (off phases with v = 0 can be crossed in long steps);
+/// 0 for a digital loop, which moves on exact arcs.
+pub fn turn_revolutions(problem: &Problem, options: &SimOptions) -> f64 {
+    match (&problem.disturbance, &problem.digital) {
+        (Some(w), None) if w.omega != 0.0 => {
+            let active = match problem.controller.kind {
+                ControllerKind::Intermittent => {
+                    problem.schedule.width_range().0 / problem.schedule.period()
+                }
+                ControllerKind::Continuous => 1.0,
+            };
+            (options.t_end * active * w.omega.abs() / std::f64::consts::TAU).floor()
+        }
+        _ => 0.0,
+    }
+}
+
 /// Refuses a run whose step structure alone ([`forced_steps`],
-/// [`drift_cycles`]) needs more than `simulation.max_steps`: named by
+/// [`drift_cycles`], [`turn_revolutions`]) needs more than
+/// `simulation.max_steps`: named by
 /// `simulation.t_end` when the horizon is longer than its default, else by
 /// the key that sets the step.
 fn check_forced_steps(problem: &Problem, options: &SimOptions) -> Result<(), LimitError> {
@@ -244,6 +267,21 @@ fn check_forced_steps(problem: &Problem, options: &SimOptions) -> Result<(), Lim
                 fmt_g(options.t_end),
                 fmt_g(f),
                 fmt_g(cycles),
+                options.max_steps
+            ),
+        });
+    }
+    let revolutions = turn_revolutions(problem, options);
+    if revolutions > options.max_steps as f64 {
+        let omega = problem.disturbance.map_or(0.0, |w| w.omega);
+        return Err(LimitError {
+            key: "disturbance.omega".to_string(),
+            value: fmt_g(omega),
+            rule: format!(
+                "too fast: the heading turns at |disturbance.omega| = {} rad/s, {} revolutions while the control is on over t_end = {} s, and the integrator takes a step a revolution at least: more than simulation.max_steps = {} (lower the turn rate, shorten t_end or raise simulation.max_steps)",
+                fmt_g(omega.abs()),
+                fmt_g(revolutions),
+                fmt_g(options.t_end),
                 options.max_steps
             ),
         });
