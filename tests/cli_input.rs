@@ -286,6 +286,28 @@ fn numbers_in_messages_are_short() {
     assert!(err.len() < 200, "{} characters: {err}", err.len());
 }
 
+/// The text report echoes the scenario's values in the same short form
+/// (settle_tol = 1e-300 printed 302 digits), unchanged for usual values.
+#[test]
+fn the_report_prints_values_short() {
+    let o = intertrack(&[
+        "check",
+        "--set",
+        "simulation.settle_tol=1e-300",
+        "--set",
+        "k1=2e-7",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(
+        text.contains("settling time (|ẽ| < 1e-300 m for good)"),
+        "{text}"
+    );
+    assert!(text.contains("k1 = 2e-7,"), "{text}");
+    let o = intertrack(&["check"]);
+    assert!(stdout(&o).contains("d = 0.2, k1 = 0.2, k2 = 1, rho = 9.8, T = 0.1, widths Δ = 0.07"));
+}
+
 /// Item 18: the short key `seed` is the scenario's one random source.
 #[test]
 fn the_short_key_seed_is_the_scenarios_random_source() {

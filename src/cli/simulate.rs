@@ -7,7 +7,7 @@ use clap::Args;
 use super::{load, CheckArgs, Failure, ScenarioArgs};
 use crate::output::{self, Destination};
 use crate::scenario::Scenario;
-use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink};
+use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink, Short};
 
 #[derive(Args, Debug)]
 pub(super) struct SimulateArgs {
@@ -244,14 +244,19 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
     let _ = writeln!(
         s,
         "  d = {}, k1 = {}, k2 = {}, rho = {}, T = {}, widths {}, set = {}, controller = {:?}, reference = {}",
-        p.robot.d,
-        p.controller.k1,
-        p.controller.k2,
-        p.controller.rho,
-        p.schedule.period(),
+        Short(p.robot.d),
+        Short(p.controller.k1),
+        Short(p.controller.k2),
+        Short(p.controller.rho),
+        Short(p.schedule.period()),
         match p.schedule.width_range() {
-            (a, b) if a == b => format!("Δ = {a}"),
-            (a, b) => format!("Δ ∈ [{a}, {b}] ({})", p.schedule.kind_name()),
+            (a, b) if a == b => format!("Δ = {}", Short(a)),
+            (a, b) => format!(
+                "Δ ∈ [{}, {}] ({})",
+                Short(a),
+                Short(b),
+                p.schedule.kind_name()
+            ),
         },
         p.controller.set.as_str(),
         p.controller.kind,
@@ -260,7 +265,8 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
     let _ = writeln!(
         s,
         "theorem 1, condition (3.3): v_max = {}, 2ρ·v_max·T = {:.6}",
-        th.v_max, th.lhs
+        Short(th.v_max),
+        th.lhs
     );
     let _ = writeln!(
         s,
@@ -317,12 +323,12 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
             );
         }
     }
-    let _ = writeln!(s, "metrics over {} s:", scenario.options.t_end);
+    let _ = writeln!(s, "metrics over {} s:", Short(scenario.options.t_end));
     let _ = writeln!(s, "  first entry into the set: {}", fmt_time(m.first_entry));
     let _ = writeln!(
         s,
         "  settling time (|ẽ| < {} m for good): {}",
-        scenario.options.settle_tol,
+        Short(scenario.options.settle_tol),
         fmt_time(m.settling_time)
     );
     let _ = writeln!(
