@@ -9,6 +9,7 @@ use clap::{Args, Subcommand};
 use super::{load_template, parse_size, with_progress_bar, Failure, ScenarioArgs};
 use crate::atlas::{self, table, Axis, Cell, Metric, Progress, Shard, Status, Sweep};
 use crate::output::{self, Destination};
+use crate::sim::Short;
 
 /// `intertrack sweep …`
 #[derive(Args, Debug)]
@@ -44,8 +45,7 @@ pub(super) struct SweepArgs {
     /// - for stdout.
     #[arg(long, value_name = "FILE.png|-")]
     pub(super) png: Option<Destination>,
-    /// The metric of the heatmap (a CSV column name).
-    #[arg(long, value_name = "NAME", default_value = "settling_time")]
+    #[arg(long, value_name = "NAME", default_value = "settling_time", help = metric_help())]
     pub(super) metric: String,
     /// PNG size in pixels.
     #[arg(long, value_name = "WxH", default_value = "1000x800", value_parser = parse_size)]
@@ -80,12 +80,30 @@ pub(super) struct MergeArgs {
     /// Draw the heatmap of --metric to this PNG; - for stdout.
     #[arg(long, value_name = "FILE.png|-")]
     pub(super) png: Option<Destination>,
-    /// The metric of the heatmap.
-    #[arg(long, value_name = "NAME", default_value = "settling_time")]
+    #[arg(long, value_name = "NAME", default_value = "settling_time", help = metric_help())]
     pub(super) metric: String,
     /// PNG size in pixels.
     #[arg(long, value_name = "WxH", default_value = "1000x800", value_parser = parse_size)]
     pub(super) size: [u32; 2],
+}
+
+/// The help of `--metric`: exactly the names [`Metric::parse`] accepts.
+fn metric_help() -> String {
+    format!(
+        "The metric of the heatmap, a numeric CSV column: {} (holds_*: 1 or 0). Failed and invalid cells are marked whatever the metric",
+        Metric::names()
+    )
+}
+
+/// The long help of `intertrack sweep`, with the CSV header's columns as
+/// they are written (after the axis keys).
+pub(super) fn long_about() -> String {
+    format!(
+        "Map where and how well the law works over one or two parameters (the atlas): one simulation per cell on every core, a CSV row per cell (y outer, x inner), and a heatmap against Theorem 1's boundary.\n\n\
+         Axes are KEY=LO:HI:N (any numeric --set key, or duty = Δ/T, which sets the width to duty × period). `sweep merge` joins --shard parts.\n\n\
+         Columns: the axis keys (x, then y), then\n{}",
+        table::METRIC_COLUMNS
+    )
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {
@@ -254,18 +272,10 @@ fn axes_spec(sweep: &Sweep) -> String {
 /// Cell `i` as its axis values: `KEY=X` or `KEY=X, KEY=Y` (a value of
 /// more than 16 characters in scientific notation: `1e-145`, not 145 zeros).
 fn cell_at(sweep: &Sweep, i: usize) -> String {
-    let short = |v: f64| {
-        let plain = v.to_string();
-        if plain.len() > 16 {
-            format!("{v:e}")
-        } else {
-            plain
-        }
-    };
     let (x, y) = sweep.values(i);
     match (y, &sweep.y) {
-        (Some(y), Some(ya)) => format!("{}={}, {}={}", sweep.x.key, short(x), ya.key, short(y)),
-        _ => format!("{}={}", sweep.x.key, short(x)),
+        (Some(y), Some(ya)) => format!("{}={}, {}={}", sweep.x.key, Short(x), ya.key, Short(y)),
+        _ => format!("{}={}", sweep.x.key, Short(x)),
     }
 }
 
