@@ -11,7 +11,7 @@ use crate::render::{Rgba, RgbaImage};
 use super::HeadlessError;
 
 /// Grid points per axis on which the (3.3) boundary is traced.
-pub const BOUNDARY_RESOLUTION: usize = 129;
+pub use crate::atlas::BOUNDARY_RESOLUTION;
 
 /// The label of a swept key, with its unit.
 pub fn key_label(key: &str) -> String {

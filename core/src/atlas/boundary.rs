@@ -12,6 +12,10 @@ use rayon::prelude::*;
 use super::Sweep;
 use crate::sim::TheoremCheck;
 
+/// Grid points per axis on which the heatmaps (CLI, app, Python) trace the
+/// (3.3) boundary.
+pub const BOUNDARY_RESOLUTION: usize = 129;
+
 /// The boundary curves of one reading, in axis units: polylines.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Curves {

@@ -34,7 +34,7 @@ mod sweep;
 pub mod table;
 
 pub use axis::{Axis, MAX_AXIS_CELLS};
-pub use boundary::{boundary, Boundary, Curves};
+pub use boundary::{boundary, Boundary, Curves, BOUNDARY_RESOLUTION};
 pub use metric::Metric;
 pub use run::{for_each_cell, run_cell, run_cells, Cell, CellSummary, Progress, Status};
 pub use sweep::{Shard, Sweep, DUTY, MAX_CELLS};

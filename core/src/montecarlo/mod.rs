@@ -10,7 +10,9 @@
 //! Bands: at each sample time, the 5th, 50th and 95th percentiles of |ẽ|
 //! over the runs that finished ([`percentile`]: linear interpolation between
 //! order statistics, numpy's default rule), its maximum, and the fraction of
-//! runs in the set. No I/O here: the CLI and the app format the results.
+//! runs in the set. No I/O here: [`table`] formats the results (the CLI writes them).
+
+pub mod table;
 
 use rayon::prelude::*;
 

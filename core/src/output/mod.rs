@@ -317,6 +317,18 @@ fn opt(v: Option<f64>) -> serde_json::Value {
     v.map_or(serde_json::Value::Null, serde_json::Value::from)
 }
 
+/// The `theorem` section of [`summary_json`]: condition (3.3) read both ways.
+pub fn theorem_json(th: &crate::sim::TheoremCheck) -> serde_json::Value {
+    serde_json::json!({
+        "v_max": th.v_max,
+        "lhs_2_rho_vmax_T": th.lhs,
+        "printed": { "rhs_max": th.rhs_printed, "holds": th.printed_holds, "margin": th.margin_printed, "sigma": th.sigma_printed },
+        "proof": { "rhs_min": th.rhs_proof, "holds": th.proof_holds, "margin": th.margin_proof, "sigma": th.sigma_proof },
+        "disagree": th.disagree(),
+        "warnings": th.warnings,
+    })
+}
+
 /// The summary of a run (metrics, theorem check, contractions) as JSON.
 pub fn summary_json(run: &Run) -> serde_json::Value {
     use serde_json::json;
@@ -360,14 +372,7 @@ pub fn summary_json(run: &Run) -> serde_json::Value {
             "peak_v_commanded": m.peak_v_commanded,
             "peak_omega_commanded": m.peak_omega_commanded,
         },
-        "theorem": {
-            "v_max": th.v_max,
-            "lhs_2_rho_vmax_T": th.lhs,
-            "printed": { "rhs_max": th.rhs_printed, "holds": th.printed_holds, "margin": th.margin_printed, "sigma": th.sigma_printed },
-            "proof": { "rhs_min": th.rhs_proof, "holds": th.proof_holds, "margin": th.margin_proof, "sigma": th.sigma_proof },
-            "disagree": th.disagree(),
-            "warnings": th.warnings,
-        },
+        "theorem": theorem_json(th),
         "contraction": {
             "periods_checked": run.contractions.len(),
             "worst_ratio": opt(worst),
