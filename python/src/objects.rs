@@ -481,15 +481,17 @@ fn axis(py: Python<'_>, flag: &str, spec: &AxisArg, log: bool) -> PyResult<Axis>
     Axis::parse(flag, &text, log).map_err(|e| scenario_error(py, chain(&e)))
 }
 
-/// The worker count: `None` → every core; 0 is refused as the CLI does.
-fn thread_count(py: Python<'_>, threads: Option<usize>) -> PyResult<usize> {
+/// The worker count: `None` → every core; 0 or less is refused as the CLI
+/// refuses `--threads 0`.
+fn thread_count(py: Python<'_>, threads: Option<i64>) -> PyResult<usize> {
     match threads {
-        Some(0) => Err(scenario_error(
-            py,
-            "threads=0: must be ≥ 1 (leave it out, or None, for one per core)",
-        )),
-        Some(n) => Ok(n),
         None => Ok(0),
+        Some(n) if n >= 1 => usize::try_from(n)
+            .map_err(|_| scenario_error(py, format!("threads={n}: too many worker threads"))),
+        Some(n) => Err(scenario_error(
+            py,
+            format!("threads={n}: must be ≥ 1 (leave it out, or None, for one per core)"),
+        )),
     }
 }
 
@@ -727,7 +729,7 @@ pub fn sweep(
     y: Option<AxisArg>,
     log_x: bool,
     log_y: bool,
-    threads: Option<usize>,
+    threads: Option<i64>,
     shard: Option<(i64, i64)>,
     progress: bool,
 ) -> PyResult<Atlas> {
@@ -887,17 +889,23 @@ impl MonteCarlo {
 pub fn run_montecarlo(
     py: Python<'_>,
     scenario: &Scenario,
-    runs: usize,
-    seed: u64,
-    threads: Option<usize>,
+    runs: i64,
+    seed: i64,
+    threads: Option<i64>,
     progress: bool,
 ) -> PyResult<MonteCarlo> {
+    let Ok(runs) = usize::try_from(runs) else {
+        return Err(scenario_error(py, format!("runs={runs}: must be ≥ 1")));
+    };
     if runs == 0 {
         return Err(scenario_error(
             py,
             chain(&montecarlo::MonteCarloError::NoRuns),
         ));
     }
+    let Ok(seed) = u64::try_from(seed) else {
+        return Err(scenario_error(py, format!("seed={seed}: must be ≥ 0")));
+    };
     let threads = thread_count(py, threads)?;
     let sc = scenario.inner.clone();
     if sc.problem.digital.is_none() {

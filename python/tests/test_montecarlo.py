@@ -50,6 +50,12 @@ def test_bad_studies_raise_the_cli_message(cli):
     assert str(e.value) == expected
 
 
+def test_negative_counts_raise_scenario_error_not_overflow():
+    for kwargs, text in (({"runs": -1}, "runs=-1"), ({"seed": -2}, "seed=-2"), ({"threads": -3}, "threads=-3")):
+        with pytest.raises(it.ScenarioError, match=text):
+            it.montecarlo(scenario(), **{"runs": 2, **kwargs})
+
+
 def test_progress_true_draws_a_tqdm_bar(capsys):
     it.montecarlo(scenario(), runs=8, seed=1, progress=True)
     assert "Monte Carlo" in capsys.readouterr().err

@@ -106,8 +106,9 @@ def test_bad_axes_and_shards_raise_the_cli_message(cli):
         with pytest.raises(it.ScenarioError) as e:
             call()
         assert str(e.value) == expected, args
-    with pytest.raises(it.ScenarioError, match="threads=0"):
-        it.sweep(base(), X, threads=0)
+    for n in (0, -1):
+        with pytest.raises(it.ScenarioError, match=f"threads={n}: must be ≥ 1"):
+            it.sweep(base(), X, threads=n)
 
 
 def test_one_thread_and_every_core_give_the_same_bits():
