@@ -11,7 +11,8 @@
 2. A 64 × 64 sweep (period × duty, θ0 = 2, t_end = 20) from Python and from
    the CLI, on every core.
 
-Prints medians and ratios.
+Prints medians (and minima: on a shared machine the least disturbed run)
+and ratios; the two sides of each comparison run interleaved.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ import numpy as np
 import intertrack as it
 
 REPEATS = int(os.environ.get("BENCH_REPEATS", "15"))
+SWEEPS = int(os.environ.get("BENCH_SWEEPS", "5"))
 
 
 def median_time(fn, repeats):
@@ -142,12 +144,17 @@ def main():
     sc = it.Scenario.shipped("sliding").set(t_end=200, sample_dt=0.01)
     run = it.simulate(sc)
     assert len(run) == 20001
-    py_med, _ = median_time(lambda: it.simulate(sc), REPEATS)
-    native = it._core._simulate_native_seconds(sc, REPEATS)
-    native_med = statistics.median(native)
-    print(f"intertrack.simulate, sliding 200 s, 20 001 samples: median {py_med * 1e3:.2f} ms over {REPEATS}")
-    print(f"core simulate in Rust (no arrays):                  median {native_med * 1e3:.2f} ms "
-          f"(Python/Rust = {py_med / native_med:.3f})")
+    # Interleaved, so that both see the same load on a shared machine.
+    py_times, native = [], []
+    for _ in range(REPEATS):
+        py_times.append(median_time(lambda: it.simulate(sc), 1)[0])
+        native.extend(it._core._simulate_native_seconds(sc, 1))
+    py_med, native_med = statistics.median(py_times), statistics.median(native)
+    print(f"intertrack.simulate, sliding 200 s, 20 001 samples: median {py_med * 1e3:.2f} ms, "
+          f"min {min(py_times) * 1e3:.2f} ms over {REPEATS}")
+    print(f"core simulate in Rust (no arrays):                  median {native_med * 1e3:.2f} ms, "
+          f"min {min(native) * 1e3:.2f} ms (Python/Rust: median {py_med / native_med:.3f}, "
+          f"min {min(py_times) / min(native):.3f})")
     try:
         import scipy  # noqa: F401
     except ImportError:
@@ -162,14 +169,20 @@ def main():
     base = it.Scenario.paper().set(theta0=2)
     x, y = "period=0.02:0.5:64", "duty=0.1:0.9:64"
     it.sweep(base, x, y)
-    sw_med, _ = median_time(lambda: it.sweep(base, x, y), 3)
-    print(f"intertrack.sweep 64 x 64 (t_end 20) from Python:     median {sw_med:.3f} s over 3")
     binary = os.environ.get("INTERTRACK_BIN")
+    cmd = [binary or "", "sweep", "--set", "theta0=2", "--x", x, "--y", y, "-q", "--out", os.devnull]
+    sweeps, clis = [], []
+    for _ in range(SWEEPS):
+        sweeps.append(median_time(lambda: it.sweep(base, x, y), 1)[0])
+        if binary:
+            clis.append(median_time(lambda: subprocess.run(cmd, check=True), 1)[0])
+    sw_med = statistics.median(sweeps)
+    print(f"intertrack.sweep 64 x 64 (t_end 20) from Python:     median {sw_med:.3f} s, "
+          f"min {min(sweeps):.3f} s over {SWEEPS}")
     if binary:
-        cmd = [binary, "sweep", "--set", "theta0=2", "--x", x, "--y", y, "-q", "--out", os.devnull]
-        cli_med, _ = median_time(lambda: subprocess.run(cmd, check=True), 3)
-        print(f"intertrack sweep (CLI), same:                       median {cli_med:.3f} s over 3 "
-              f"(Python/CLI = {sw_med / cli_med:.3f})")
+        cli_med = statistics.median(clis)
+        print(f"intertrack sweep (CLI), same:                       median {cli_med:.3f} s, "
+              f"min {min(clis):.3f} s (Python/CLI: median {sw_med / cli_med:.3f}, min {min(sweeps) / min(clis):.3f})")
     else:
         print("INTERTRACK_BIN is not set: skipping the CLI sweep", file=sys.stderr)
 
