@@ -12,7 +12,7 @@
 //! Bands: at each sample time, the 5th, 50th and 95th percentiles of |ẽ|
 //! over the runs that finished ([`percentile`]: linear interpolation between
 //! order statistics, numpy's default rule), its maximum, and the fraction of
-//! runs in the set. No I/O here: the CLI and the app format the results.
+//! runs in the set. No I/O here: [`table`] formats the results (the CLI writes them).
 //!
 //! Memory: each run's trace is folded into the study ([`Study`]) as the run
 //! ends, and dropped. An
@@ -23,6 +23,8 @@
 //! [`MAX_STUDY_BYTES`] is refused before any run ([`check`]), and the
 //! memory is reserved up front, so a failed allocation is an error, not an
 //! abort. Failures keep their message each (O(failed runs)).
+
+pub mod table;
 
 use std::sync::{Mutex, PoisonError};
 
