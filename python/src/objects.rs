@@ -919,7 +919,7 @@ pub fn run_montecarlo(
         base_seed: seed,
         threads,
     };
-    montecarlo::check(&sc.problem, &config).map_err(|e| scenario_error(py, chain(&e)))?;
+    montecarlo::check(&sc.problem, &sc.options, &config).map_err(|e| scenario_error(py, chain(&e)))?;
     let token = Arc::new(Progress::new());
     let tracked = Tracked {
         progress: token.clone(),
