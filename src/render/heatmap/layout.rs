@@ -310,7 +310,13 @@ pub(crate) fn scale_range(lo: f64, hi: f64, log: bool) -> (f64, f64) {
 /// Position `0..=1` of `v` on the colour scale (clamped; NaN for NaN).
 pub(crate) fn scale_t(v: f64, lo: f64, hi: f64, log: bool) -> f64 {
     let t = if log {
-        (v / lo).ln() / (hi / lo).ln()
+        let (a, b) = (v / lo, hi / lo);
+        if a.is_finite() && b.is_finite() && a > 0.0 {
+            a.ln() / b.ln()
+        } else {
+            // A scale whose ratio overflows (or underflows): in log space.
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        }
     } else {
         (v - lo) / (hi - lo)
     };
@@ -378,4 +384,21 @@ pub fn heatmap_point_at(input: &HeatmapInput, size: [u32; 2], pixel: [f32; 2]) -
     let l = layout(input, [size[0] as f32, size[1] as f32]);
     let (fx, fy) = l.fracs(pixel)?;
     Some([l.x.value(fx), l.y.value(fy)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::scale_t;
+
+    /// A log colour scale whose HI/LO overflows still places values by their
+    /// logarithm (it put everything at 0: ln(v/lo)/ln(inf)).
+    #[test]
+    fn a_log_scale_whose_ratio_overflows_places_values_by_their_logarithm() {
+        let (lo, hi) = (1e-300, 1e10);
+        assert!((scale_t(1e-145, lo, hi, true) - 0.5).abs() < 1e-12);
+        assert_eq!(scale_t(lo, lo, hi, true), 0.0);
+        assert_eq!(scale_t(hi, lo, hi, true), 1.0);
+        // An ordinary scale as before, bit for bit.
+        assert_eq!(scale_t(10.0, 1.0, 100.0, true), 10f64.ln() / 100f64.ln());
+    }
 }

@@ -40,7 +40,15 @@ pub fn log(lo: f64, hi: f64, length: f64, min_gap: f64) -> Vec<Tick> {
     if !(lo > 0.0 && hi > lo && length > 0.0) {
         return linear(lo, hi, length, min_gap);
     }
-    let per_decade = length / (hi / lo).log10();
+    // Decades spanned; where hi/lo overflows (an axis like 1e-300..1e10)
+    // the difference of the logarithms, which does not.
+    let ratio = hi / lo;
+    let decades = if ratio.is_finite() {
+        ratio.log10()
+    } else {
+        hi.log10() - lo.log10()
+    };
+    let per_decade = length / decades;
     let k0 = lo.log10().floor() as i32;
     let k1 = hi.log10().ceil() as i32;
     let in_range = |v: f64| v >= lo * (1.0 - 1e-9) && v <= hi * (1.0 + 1e-9);
@@ -125,6 +133,27 @@ mod tests {
         assert_eq!(labels(&t), vec!["0.5", "1.0", "1.5", "2.0", "2.5"]);
         let t = linear(0.05, 0.95, 100.0, 40.0);
         assert_eq!(labels(&t), vec!["0.5"]);
+    }
+
+    /// An axis whose HI/LO overflows (1e-300..1e10, as `sweep --log-x`
+    /// allows) gets decades spaced by the room they have, not one tick per
+    /// decade crammed together (HI/LO = inf made every decade 0 points wide).
+    #[test]
+    fn log_ticks_of_a_range_whose_ratio_overflows_are_spaced() {
+        let (lo, hi, length, gap): (f64, f64, f64, f64) = (1e-300, 1e10, 600.0, 40.0);
+        assert!((hi / lo).is_infinite());
+        let t = log(lo, hi, length, gap);
+        assert!(t.len() >= 2 && t.len() <= 16, "{} ticks", t.len());
+        let per_decade = length / 310.0;
+        for w in t.windows(2) {
+            let apart = (w[1].value.log10() - w[0].value.log10()) * per_decade;
+            assert!(
+                apart >= gap - 1e-9,
+                "{} and {} are {apart} points apart",
+                w[0].label,
+                w[1].label
+            );
+        }
     }
 
     #[test]
