@@ -145,6 +145,9 @@ impl From<ScenarioError> for Failure {
 /// Runs the CLI with the process arguments; returns the exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    if !matches!(cli.command, Some(Command::Gui(_)) | None) {
+        remove_temporaries_on_signals();
+    }
     let result = match cli.command {
         Some(Command::Simulate(args)) => run_simulate(&args),
         Some(Command::Check(args)) => run_check(&args),
@@ -171,6 +174,28 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// On SIGINT (Ctrl-C) or SIGTERM, removes the temporary files and folders
+/// of the outputs being written ([`crate::output::live::stop`]), then dies
+/// of the signal as it would have without the handler (a shell shows 130
+/// or 143): existing files are kept, nothing half-written is left. Dying
+/// of the signal, not `exit`, also runs no exit handlers while the GPU
+/// driver's threads are still at work (an `exit` there crashed lavapipe).
+/// Without the handler (it could not be installed) the default applies:
+/// the process dies, temporary files stay.
+fn remove_temporaries_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            crate::output::live::stop(128 + signal, || {
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+            });
+        }
+    });
+}
+
 /// The base scenario as a template: `--scenario`, else the default file,
 /// else the built-in copy; with `--set`, `--t-end` and the `extra` keys.
 fn load_template(
@@ -192,6 +217,34 @@ fn load_template(
         None => Template::parse(PAPER_TOML, "<built-in paper.toml>", &sets)?,
     };
     Ok(template)
+}
+
+/// The scenario file the arguments read, if any (see [`load_template`]).
+fn scenario_file(args: &ScenarioArgs) -> Option<&Path> {
+    match &args.scenario {
+        Some(path) => Some(path),
+        None => Some(Path::new(DEFAULT_SCENARIO)).filter(|p| p.exists()),
+    }
+}
+
+/// Checks a command's outputs before any work: no two are one file, none
+/// is the scenario file, and each can be created
+/// ([`crate::output::distinct`], [`crate::output::Destination::check`]).
+fn check_outputs(
+    outputs: &[(&str, Option<&crate::output::Destination>)],
+    scenario: &ScenarioArgs,
+) -> Result<(), Failure> {
+    let inputs: Vec<(&str, &Path)> = scenario_file(scenario)
+        .map(|p| ("the scenario file", p))
+        .into_iter()
+        .collect();
+    crate::output::distinct(outputs, &inputs)?;
+    for (_, d) in outputs {
+        if let Some(d) = d {
+            d.check()?;
+        }
+    }
+    Ok(())
 }
 
 /// The validated scenario the arguments name (see [`load_template`]).

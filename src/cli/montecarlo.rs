@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::{load, with_progress_bar, Failure, ScenarioArgs};
+use super::{check_outputs, load, with_progress_bar, Failure, ScenarioArgs};
 use crate::montecarlo::{self, Bands, Config, MonteCarlo, MonteCarloError, Percentiles, Progress};
 use crate::output::{self, Destination};
 
@@ -68,10 +68,9 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
         threads: args.threads.unwrap_or(0),
     };
     montecarlo::check(problem, &config).map_err(input)?;
-    output::one_stdout(&[("--out", Some(&args.out)), ("--json", args.json.as_ref())])?;
-    for d in std::iter::once(&args.out).chain(&args.json) {
-        d.check()?;
-    }
+    let outputs = [("--out", Some(&args.out)), ("--json", args.json.as_ref())];
+    output::one_stdout(&outputs)?;
+    check_outputs(&outputs, &args.scenario)?;
     if !montecarlo::has_noise(problem) && !args.quiet {
         eprintln!(
             "note: digital.noise_position = digital.noise_heading = 0: every run is the same run (the bands collapse onto it)"
@@ -94,19 +93,22 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
     };
     let elapsed = started.elapsed().as_secs_f64();
 
-    let csv = bands_csv(&mc.bands);
-    args.out.write_all(&csv)?;
+    // Both outputs complete before either is renamed into place.
+    let mut outputs = output::Outputs::default();
+    outputs.write(&args.out, &bands_csv(&mc.bands))?;
+    if let Some(json) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&summary_json(&mc)).map_err(|e| Failure::Run(e.into()))?;
+        outputs.write(json, text.as_bytes())?;
+    }
+    outputs.commit()?;
     for f in mc.summary.failures.iter().take(5) {
         eprintln!(
             "warning: run {} (seed {}) failed: {}",
             f.run, f.seed, f.reason
         );
     }
-    if let Some(json) = &args.json {
-        let text =
-            serde_json::to_string_pretty(&summary_json(&mc)).map_err(|e| Failure::Run(e.into()))?;
-        json.write_all(text.as_bytes())?;
-    } else if !args.quiet {
+    if args.json.is_none() && !args.quiet {
         eprint!("{}", summary_text(&mc, elapsed));
     }
     Ok(())

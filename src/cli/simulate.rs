@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 
-use super::{load, Failure, ScenarioArgs};
+use super::{check_outputs, load, Failure, ScenarioArgs};
 use crate::output::{self, Destination};
 use crate::scenario::Scenario;
 use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink};
@@ -43,10 +43,8 @@ fn run(scenario: &Scenario) -> Result<Run, Failure> {
 pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     output::one_stdout(&[("--out", Some(&args.out)), ("--json", args.json.as_ref())])?;
     let scenario = load(&args.scenario, &[("sample_dt", &args.sample_dt)])?;
-    args.out.check()?;
-    if let Some(json) = &args.json {
-        json.check()?;
-    }
+    let outputs = [("--out", Some(&args.out)), ("--json", args.json.as_ref())];
+    check_outputs(&outputs, &args.scenario)?;
     // Rows are formatted on worker threads while the simulation runs and
     // written here in order: memory does not grow with the number of rows.
     let mut out = args.out.create()?;
@@ -66,13 +64,17 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     if let Err(e) = written {
         return Err(args.out.io_error(e).into());
     }
-    out.commit()?;
+    // Both outputs complete before either is renamed into place.
+    let mut outputs = output::Outputs::default();
+    outputs.add(out)?;
     if let Some(json) = &args.json {
         let mut text = serde_json::to_string_pretty(&output::summary_json(&run))
             .map_err(|e| Failure::Run(e.into()))?;
         text.push('\n');
-        json.write_all(text.as_bytes())?;
-    } else if !args.quiet {
+        outputs.write(json, text.as_bytes())?;
+    }
+    outputs.commit()?;
+    if args.json.is_none() && !args.quiet {
         eprint!("{}", report(&scenario, &run));
     }
     Ok(())

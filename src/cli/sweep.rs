@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use clap::{Args, Subcommand};
 
-use super::{load_template, parse_size, with_progress_bar, Failure, ScenarioArgs};
+use super::{check_outputs, load_template, parse_size, with_progress_bar, Failure, ScenarioArgs};
 use crate::atlas::{self, table, Axis, Cell, Metric, Progress, Shard, Status, Sweep};
 use crate::output::{self, Destination};
 
@@ -137,10 +137,9 @@ pub(super) fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
         (None, None) => Some(Destination::Stdout),
         (None, Some(_)) => None,
     };
-    output::one_stdout(&[("--out", out.as_ref()), ("--png", args.png.as_ref())])?;
-    for d in out.iter().chain(&args.png) {
-        d.check()?;
-    }
+    let outputs = [("--out", out.as_ref()), ("--png", args.png.as_ref())];
+    output::one_stdout(&outputs)?;
+    check_outputs(&outputs, &args.scenario)?;
     let sweep = Sweep::new(load_template(&args.scenario, &[])?, x, y).map_err(input)?;
     if let Some(shard) = shard {
         if shard.count > sweep.cell_count() {
@@ -177,12 +176,15 @@ pub(super) fn run_sweep(args: &SweepArgs) -> Result<(), Failure> {
         Some(s) => table::part(&sweep, s, &cells),
         None => table::csv(&sweep, &cells),
     };
+    // Both outputs complete before either is renamed into place.
+    let mut outputs = output::Outputs::default();
     if let Some(png) = &args.png {
-        write_png(&sweep, &cells, metric, args.size, png)?;
+        outputs.write(png, &png_bytes(&sweep, &cells, metric, args.size)?)?;
     }
     if let Some(o) = &out {
-        o.write_all(&bytes)?;
+        outputs.write(o, &bytes)?;
     }
+    outputs.commit()?;
     if !args.quiet {
         let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
         for c in &cells {
@@ -253,13 +255,13 @@ fn quiet_device_select() {
     }
 }
 
-fn write_png(
+/// The heatmap of `metric`, encoded as PNG.
+fn png_bytes(
     sweep: &Sweep,
     cells: &[Cell],
     metric: Metric,
     size: [u32; 2],
-    dest: &Destination,
-) -> Result<(), Failure> {
+) -> Result<Vec<u8>, Failure> {
     let image = crate::headless::atlas::heatmap_image(sweep, cells, metric, size).map_err(|e| {
         if e.is_user_error() {
             Failure::Input(e.into())
@@ -269,15 +271,21 @@ fn write_png(
     })?;
     let mut png = Vec::new();
     crate::render::encode::encode_png(&mut png, &image).map_err(|e| Failure::Run(e.into()))?;
-    dest.write_all(&png)?;
-    Ok(())
+    Ok(png)
 }
 
 fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
     let metric = Metric::parse(&args.metric).map_err(input)?;
-    output::one_stdout(&[("--out", Some(&args.out)), ("--png", args.png.as_ref())])?;
-    for d in std::iter::once(&args.out).chain(&args.png) {
-        d.check()?;
+    let outputs = [("--out", Some(&args.out)), ("--png", args.png.as_ref())];
+    output::one_stdout(&outputs)?;
+    let inputs: Vec<(&str, &std::path::Path)> = args
+        .parts
+        .iter()
+        .map(|p| ("the input part", p.as_path()))
+        .collect();
+    output::distinct(&outputs, &inputs)?;
+    for (_, d) in outputs {
+        d.map(Destination::check).transpose()?;
     }
     let mut parts = Vec::with_capacity(args.parts.len());
     for path in &args.parts {
@@ -286,9 +294,14 @@ fn run_merge(args: &MergeArgs) -> Result<(), Failure> {
         parts.push((path.display().to_string(), bytes));
     }
     let merged = table::merge(&parts).map_err(input)?;
+    let mut outputs = output::Outputs::default();
     if let Some(png) = &args.png {
-        write_png(&merged.sweep, &merged.cells, metric, args.size, png)?;
+        outputs.write(
+            png,
+            &png_bytes(&merged.sweep, &merged.cells, metric, args.size)?,
+        )?;
     }
-    args.out.write_all(&merged.csv)?;
+    outputs.write(&args.out, &merged.csv)?;
+    outputs.commit()?;
     Ok(())
 }

@@ -18,6 +18,7 @@ use crate::render::{
 };
 pub mod atlas;
 
+use crate::output::live::{self, Temp};
 use crate::scenario::Scenario;
 use crate::sim::{simulate_into, Mode, Run, SimError, SwitchingSet};
 
@@ -36,6 +37,9 @@ pub enum HeadlessError {
     /// `ffmpeg` is needed for MP4 and is missing or failed.
     #[error("{0}")]
     Ffmpeg(String),
+    /// A destination cannot be written (checked before any work).
+    #[error(transparent)]
+    Output(#[from] crate::output::OutputError),
     /// Writing the output failed.
     #[error("cannot write {path}")]
     Io {
@@ -53,6 +57,7 @@ impl HeadlessError {
         matches!(
             self,
             HeadlessError::BadRequest(_)
+                | HeadlessError::Output(_)
                 | HeadlessError::Ffmpeg(_)
                 | HeadlessError::Render(RenderError::NoAdapter(_))
         )
@@ -271,6 +276,13 @@ pub struct RenderReport {
 }
 
 /// Simulates `scenario` and renders the requested frames.
+///
+/// Nothing is lost: the destination is checked before any work (see
+/// [`check_frame_dir`] for a folder of frames), everything is written under
+/// temporary names (registered with [`crate::output::live`], so a stopped
+/// process removes them) and renamed into place only once all frames are
+/// written; a failure removes the temporary files and leaves the
+/// destination as it was.
 pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, HeadlessError> {
     let kind = OutputKind::of(&job.out)?;
     let [w, h] = job.size;
@@ -290,7 +302,13 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     if kind == OutputKind::Mp4 {
         check_ffmpeg()?;
     }
-    check_parent(&job.out, kind == OutputKind::Directory)?;
+    let directory = kind == OutputKind::Directory;
+    check_parent(&job.out, directory)?;
+    if directory {
+        check_frame_dir(&job.out)?;
+    } else {
+        crate::output::Destination::File(job.out.clone()).check()?;
+    }
 
     let sample_dt = render_sample_dt(scenario.options.sample_dt, job.times);
     let mut frames = SceneFrames::new(scenario, sample_dt, job)?;
@@ -302,20 +320,20 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
         FrameTimes::Range { fps, .. } => fps,
         FrameTimes::At(_) => 1.0,
     };
-    let tmp = temp_path(&job.out);
+    let tmp = Temp::reserve(temp_path(&job.out, directory));
     let result = (|| -> Result<(), HeadlessError> {
         match kind {
             OutputKind::Png => {
-                encode::write_png(&tmp, &frames.image_at(times[0])?)?;
+                encode::write_png(tmp.path(), &frames.image_at(times[0])?)?;
             }
             OutputKind::Directory => {
                 // Frames are independent files: encode them on worker threads
                 // while the next frames render and are read back.
-                std::fs::create_dir(&tmp).map_err(|source| HeadlessError::Io {
-                    path: tmp.display().to_string(),
+                std::fs::create_dir(tmp.path()).map_err(|source| HeadlessError::Io {
+                    path: job.out.display().to_string(),
                     source,
                 })?;
-                let dir = tmp.clone();
+                let dir = tmp.path().to_path_buf();
                 let workers =
                     std::thread::available_parallelism().map_or(2, |n| n.get().clamp(2, 8));
                 let mut writer =
@@ -333,16 +351,17 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
             }
             _ => {
                 let sink: Box<dyn FrameSink> = match kind {
-                    OutputKind::Gif => Box::new(GifWriter::create(&tmp, w, h, fps.round() as u16)?),
+                    OutputKind::Gif => {
+                        Box::new(GifWriter::create(tmp.path(), w, h, fps.round() as u16)?)
+                    }
                     OutputKind::Apng => Box::new(ApngWriter::create(
-                        &tmp,
+                        tmp.path(),
                         w,
                         h,
                         times.len() as u32,
                         fps.round() as u16,
                     )?),
-                    OutputKind::Mp4 => Box::new(FfmpegSink::spawn(&tmp, w, h, fps)?),
-                    _ => Box::new(DirSink::create(&tmp)?),
+                    _ => Box::new(FfmpegSink::spawn(tmp.path(), w, h, fps)?),
                 };
                 let mut writer = SequenceWriter::spawn(sink, 4);
                 let rendered = frames.each_image(&times, |image| {
@@ -358,26 +377,27 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
         Ok(())
     })();
     progress.finish_and_clear();
-    if let Err(e) = result {
-        remove_any(&tmp);
-        return Err(e);
-    }
-    if kind == OutputKind::Directory && job.out.is_dir() {
-        // Replace the frames of an existing directory only once all new ones exist.
-        if let Err(source) = std::fs::remove_dir_all(&job.out) {
-            remove_any(&tmp);
-            return Err(HeadlessError::Io {
-                path: job.out.display().to_string(),
-                source,
-            });
-        }
-    }
-    std::fs::rename(&tmp, &job.out).map_err(|source| {
-        remove_any(&tmp);
-        HeadlessError::Io {
+    // (On an error the temporary file or folder goes with `tmp`.)
+    result.map_err(|e| match e {
+        // An encoder's I/O error is about the destination: name it.
+        HeadlessError::Render(RenderError::Io(source)) => HeadlessError::Io {
             path: job.out.display().to_string(),
             source,
+        },
+        e => e,
+    })?;
+    let committed = if directory {
+        commit_frames(tmp, &job.out, times.len())
+    } else {
+        let renamed = live::commit(|| std::fs::rename(tmp.path(), &job.out));
+        if renamed.is_ok() {
+            tmp.disarm();
         }
+        renamed
+    };
+    committed.map_err(|source| HeadlessError::Io {
+        path: job.out.display().to_string(),
+        source,
     })?;
     Ok(RenderReport {
         frames: times.len(),
@@ -385,6 +405,117 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
         msaa,
         out: job.out.clone(),
     })
+}
+
+/// Whether `name` is the name of one of our frames: `frame_`, five or more
+/// digits, `.png` (as [`frame_name`] writes them).
+fn is_frame_name(name: &str) -> bool {
+    name.strip_prefix("frame_")
+        .and_then(|rest| rest.strip_suffix(".png"))
+        .is_some_and(|digits| digits.len() >= 5 && digits.bytes().all(|b| b.is_ascii_digit()))
+}
+
+/// The rule for `--out DIR`, checked before any work: the folder may be
+///
+/// - absent: it is created (its parent must exist);
+/// - empty, or holding only regular files named like our frames
+///   (`frame_00000.png`, `frame_00001.png`, …: `frame_`, five or more
+///   digits, `.png`), taken for the frames of an earlier render: the new
+///   frames replace them, and old frames beyond the new count are removed.
+///
+/// Anything else in it — another file, a hidden file, a subfolder, a link
+/// — and it is refused (exit 2), naming the folder and the first such
+/// entry (by name); nothing is touched. A frame render never removes a
+/// file that is not one of its frames.
+pub fn check_frame_dir(out: &Path) -> Result<(), HeadlessError> {
+    let refuse = |why: String| {
+        Err(HeadlessError::BadRequest(format!(
+            "--out {}: {why}",
+            out.display()
+        )))
+    };
+    let io = |source| {
+        HeadlessError::Output(crate::output::OutputError::Io {
+            path: out.display().to_string(),
+            source,
+        })
+    };
+    // The folder (or, when there is none yet, its parent) takes new files:
+    // a read-only folder or /proc would fail only at the end.
+    let probe = || {
+        let probe = Temp::reserve(temp_path(out, true));
+        std::fs::create_dir(probe.path()).map_err(io)
+    };
+    let meta = match std::fs::metadata(out) {
+        Ok(meta) => meta,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return probe(),
+        Err(source) => return Err(io(source)),
+    };
+    if !meta.is_dir() {
+        return refuse(
+            "a file of that name exists; frames go into a folder: name a new or empty one"
+                .to_string(),
+        );
+    }
+    let mut foreign: Vec<String> = Vec::new();
+    for entry in std::fs::read_dir(out).map_err(io)? {
+        let entry = entry.map_err(io)?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let file = entry.file_type().map_err(io)?.is_file();
+        if !(file && is_frame_name(&name)) {
+            foreign.push(name);
+        }
+    }
+    match foreign.iter().min() {
+        None => probe(),
+        Some(first) => refuse(format!(
+            "the folder holds {first:?}, which is not a frame of ours ({} such entr{}); \
+             frames go into a new or empty folder, or one holding only frame_NNNNN.png files",
+            foreign.len(),
+            if foreign.len() == 1 { "y" } else { "ies" }
+        )),
+    }
+}
+
+/// Puts the frames of the temporary folder `tmp` (`n` of them) into `out`:
+/// a new `out` is the folder renamed; in an existing one (checked by
+/// [`check_frame_dir`]) each frame is renamed over its namesake, and frame
+/// files not of this render (an earlier, longer one) are removed. No other
+/// entry of `out` is touched.
+fn commit_frames(tmp: Temp, out: &Path, n: usize) -> std::io::Result<()> {
+    let mut moved_whole = false;
+    let result = live::commit(|| {
+        if std::fs::symlink_metadata(out).is_err() {
+            std::fs::rename(tmp.path(), out)?;
+            moved_whole = true;
+            return Ok(());
+        }
+        for k in 0..n {
+            let name = frame_name(k);
+            std::fs::rename(tmp.path().join(&name), out.join(&name))?;
+        }
+        for entry in std::fs::read_dir(out)? {
+            let entry = entry?;
+            let name = entry.file_name().to_string_lossy().into_owned();
+            let stale = is_frame_name(&name)
+                && entry.file_type()?.is_file()
+                && name
+                    .strip_prefix("frame_")
+                    .and_then(|r| r.strip_suffix(".png"))
+                    .and_then(|d| d.parse::<usize>().ok())
+                    .is_none_or(|k| k >= n || frame_name(k) != name);
+            if stale {
+                std::fs::remove_file(entry.path())?;
+            }
+        }
+        Ok(())
+    });
+    // Outside the registry's lock, which these take: the folder renamed is
+    // forgotten; the temporary one, now empty, is removed.
+    if moved_whole {
+        tmp.disarm();
+    }
+    result
 }
 
 /// A simulated scenario, uploaded once, from which frames at any instant
@@ -478,7 +609,15 @@ impl SceneFrames {
     }
 }
 
-fn temp_path(out: &Path) -> PathBuf {
+/// The temporary path a render writes first: beside `out` (`.NAME.tmp-PID`,
+/// keeping the extension last, since ffmpeg picks the container from it),
+/// or, for a frame folder that exists already, inside it
+/// (`.frames.tmp-PID`), on its file system whatever links lead there.
+fn temp_path(out: &Path, directory: bool) -> PathBuf {
+    let pid = std::process::id();
+    if directory && out.is_dir() {
+        return out.join(format!(".frames.tmp-{pid}"));
+    }
     let name = out
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -487,20 +626,11 @@ fn temp_path(out: &Path) -> PathBuf {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    // Keep the extension last: ffmpeg picks the container from it.
     let ext = out
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    dir.join(format!(".{name}.tmp-{}{ext}", std::process::id()))
-}
-
-fn remove_any(path: &Path) {
-    let _ = if path.is_dir() {
-        std::fs::remove_dir_all(path)
-    } else {
-        std::fs::remove_file(path)
-    };
+    dir.join(format!(".{name}.tmp-{pid}{ext}"))
 }
 
 fn check_parent(out: &Path, is_dir: bool) -> Result<(), HeadlessError> {
@@ -524,39 +654,9 @@ fn check_parent(out: &Path, is_dir: bool) -> Result<(), HeadlessError> {
     Ok(())
 }
 
-/// Writes numbered PNG frames into a (new) directory.
-struct DirSink {
-    dir: PathBuf,
-    next: usize,
-}
-
-impl DirSink {
-    fn create(dir: &Path) -> Result<Self, HeadlessError> {
-        std::fs::create_dir(dir).map_err(|source| HeadlessError::Io {
-            path: dir.display().to_string(),
-            source,
-        })?;
-        Ok(DirSink {
-            dir: dir.to_path_buf(),
-            next: 0,
-        })
-    }
-}
-
 /// The file name of frame `k` in a frame directory.
 fn frame_name(k: usize) -> String {
     format!("frame_{k:05}.png")
-}
-
-impl FrameSink for DirSink {
-    fn push(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
-        let path = self.dir.join(frame_name(self.next));
-        self.next += 1;
-        encode::write_png(path, image)
-    }
-    fn finish(self: Box<Self>) -> Result<(), RenderError> {
-        Ok(())
-    }
 }
 
 fn check_ffmpeg() -> Result<(), HeadlessError> {
@@ -579,9 +679,14 @@ fn check_ffmpeg() -> Result<(), HeadlessError> {
 }
 
 /// Pipes raw RGBA frames into `ffmpeg`, which encodes H.264.
+///
+/// The child writes our temporary file itself: if this process is stopped
+/// (SIGINT, SIGTERM) the child is killed first (a stop hook), so that it
+/// cannot write the file again after it has been removed.
 struct FfmpegSink {
-    child: std::process::Child,
+    child: std::sync::Arc<std::sync::Mutex<std::process::Child>>,
     stdin: Option<std::process::ChildStdin>,
+    _hook: live::StopHook,
 }
 
 impl FfmpegSink {
@@ -606,7 +711,19 @@ impl FfmpegSink {
             .spawn()
             .map_err(|e| HeadlessError::Ffmpeg(format!("cannot start ffmpeg: {e}")))?;
         let stdin = child.stdin.take();
-        Ok(FfmpegSink { child, stdin })
+        let child = std::sync::Arc::new(std::sync::Mutex::new(child));
+        let killed = child.clone();
+        let hook = live::on_stop(move || {
+            if let Ok(mut child) = killed.lock() {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+        });
+        Ok(FfmpegSink {
+            child,
+            stdin,
+            _hook: hook,
+        })
     }
 }
 
@@ -619,11 +736,161 @@ impl FrameSink for FfmpegSink {
     }
     fn finish(mut self: Box<Self>) -> Result<(), RenderError> {
         drop(self.stdin.take());
-        let status = self.child.wait()?;
+        // Poll, holding the lock only briefly: a stop hook may need it.
+        let status = loop {
+            let done = match self.child.lock() {
+                Ok(mut child) => child.try_wait()?,
+                Err(_) => return Err(RenderError::Thread("ffmpeg watcher panicked".into())),
+            };
+            match done {
+                Some(status) => break status,
+                None => std::thread::sleep(std::time::Duration::from_millis(5)),
+            }
+        };
         if status.success() {
             Ok(())
         } else {
             Err(RenderError::Thread(format!("ffmpeg failed: {status}")))
         }
+    }
+}
+
+impl Drop for FfmpegSink {
+    /// A sink dropped unfinished (an error elsewhere) stops its child, which
+    /// would otherwise go on writing the temporary file being removed.
+    fn drop(&mut self) {
+        if let Ok(mut child) = self.child.lock() {
+            if child.try_wait().ok().flatten().is_none() {
+                let _ = child.kill();
+                let _ = child.wait();
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(dir: &Path) -> Vec<String> {
+        let mut n: Vec<String> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        n.sort();
+        n
+    }
+
+    #[test]
+    fn frame_names_are_ours_only_when_exactly_like_ours() {
+        for ours in ["frame_00000.png", "frame_00123.png", "frame_100000.png"] {
+            assert!(is_frame_name(ours), "{ours}");
+        }
+        for not in [
+            "frame_0000.png",
+            "frame_00000.PNG",
+            "frame_0000a.png",
+            "frame_00000.png~",
+            ".frame_00000.png",
+            "notes.txt",
+            "frame_.png",
+        ] {
+            assert!(!is_frame_name(not), "{not}");
+        }
+    }
+
+    /// Item 1: a folder with anything but our frames is refused, naming the
+    /// first foreign entry, and left as it was.
+    #[test]
+    fn a_folder_with_anything_else_is_refused_untouched() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("frames");
+        assert!(check_frame_dir(&out).is_ok(), "absent: created later");
+        std::fs::create_dir(&out).unwrap();
+        assert!(check_frame_dir(&out).is_ok(), "empty");
+        std::fs::write(out.join("frame_00000.png"), "old").unwrap();
+        assert!(check_frame_dir(&out).is_ok(), "our frames");
+        for foreign in ["b.txt", "a-sub/", ".hidden"] {
+            let path = out.join(foreign.trim_end_matches('/'));
+            if foreign.ends_with('/') {
+                std::fs::create_dir(&path).unwrap();
+            } else {
+                std::fs::write(&path, "mine").unwrap();
+            }
+            let e = check_frame_dir(&out).unwrap_err().to_string();
+            assert!(e.starts_with(&format!("--out {}: ", out.display())), "{e}");
+            assert!(
+                e.contains(foreign.trim_end_matches('/')) || e.contains(".hidden"),
+                "{e}"
+            );
+            assert!(!e.contains('\n'), "{e}");
+        }
+        let e = check_frame_dir(&out).unwrap_err().to_string();
+        assert!(
+            e.contains("\".hidden\"") && e.contains("3 such entries"),
+            "{e}"
+        );
+        assert_eq!(
+            names(&out),
+            [".hidden", "a-sub", "b.txt", "frame_00000.png"],
+            "nothing touched"
+        );
+        let file = dir.path().join("plain");
+        std::fs::write(&file, "x").unwrap();
+        assert!(check_frame_dir(&file).is_err(), "a file is not a folder");
+    }
+
+    fn staged(dir: &Path, n: usize) -> Temp {
+        let tmp = Temp::reserve(temp_path(dir, true));
+        std::fs::create_dir(tmp.path()).unwrap();
+        for k in 0..n {
+            std::fs::write(tmp.path().join(frame_name(k)), format!("new {k}")).unwrap();
+        }
+        tmp
+    }
+
+    #[test]
+    fn committing_frames_replaces_ours_and_removes_only_stale_frames() {
+        let dir = tempfile::tempdir().unwrap();
+        // A new folder: the temporary one renamed.
+        let fresh = dir.path().join("fresh");
+        commit_frames(staged(&fresh, 2), &fresh, 2).unwrap();
+        assert_eq!(names(&fresh), ["frame_00000.png", "frame_00001.png"]);
+        // An earlier, longer render: replaced, the extra frames removed.
+        let out = dir.path().join("frames");
+        std::fs::create_dir(&out).unwrap();
+        for k in 0..5 {
+            std::fs::write(out.join(frame_name(k)), "old").unwrap();
+        }
+        std::fs::write(out.join("frame_000001.png"), "old, other width").unwrap();
+        commit_frames(staged(&out, 3), &out, 3).unwrap();
+        assert_eq!(
+            names(&out),
+            ["frame_00000.png", "frame_00001.png", "frame_00002.png"]
+        );
+        assert_eq!(
+            std::fs::read_to_string(out.join("frame_00002.png")).unwrap(),
+            "new 2"
+        );
+    }
+
+    /// The temporary path of a frame folder that exists is inside it (so
+    /// `--out .` and links work), else beside it.
+    #[test]
+    fn temporary_frame_folders_live_on_the_destinations_file_system() {
+        let dir = tempfile::tempdir().unwrap();
+        let pid = std::process::id();
+        assert_eq!(
+            temp_path(dir.path(), true),
+            dir.path().join(format!(".frames.tmp-{pid}"))
+        );
+        assert_eq!(
+            temp_path(&dir.path().join("new"), true),
+            dir.path().join(format!(".new.tmp-{pid}"))
+        );
+        assert_eq!(
+            temp_path(&dir.path().join("a.mp4"), false),
+            dir.path().join(format!(".a.mp4.tmp-{pid}.mp4"))
+        );
     }
 }

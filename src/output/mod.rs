@@ -2,11 +2,22 @@
 //! the destinations they go to.
 //!
 //! A [`Destination`] is what a file argument names: a path, or `-` for
-//! standard output. Files are written to a temporary file in the
-//! destination's directory and renamed into place only when complete, so a
-//! failure never leaves a half-written file nor clobbers an existing one.
-//! An existing destination that is not a regular file (`/dev/null`, a FIFO)
-//! is written directly: renaming over it would replace the device.
+//! standard output. The rule for every command: **a command that fails
+//! leaves every path as it was, and writes nothing but its outputs.** So:
+//!
+//! - every destination is checked before any work ([`Destination::check`]:
+//!   its folder exists and a file can be created there; [`distinct`]: no
+//!   path given twice, no output naming an input);
+//! - files are written under a temporary name beside the destination
+//!   (`.NAME.tmp-PID`, registered in [`live`] so that a stopped process
+//!   removes it) and renamed into place together, only once every output of
+//!   the command is complete ([`Outputs`]): a failure removes the temporary
+//!   files and renames nothing;
+//! - an existing destination that is not a regular file (`/dev/null`, a
+//!   FIFO, a terminal) is written in place, since renaming over it would
+//!   replace the device; such writes happen before the files are renamed,
+//!   so a device that fails (`/dev/full`) leaves the files untouched.
+//!   Standard output is written the same way.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
@@ -16,7 +27,9 @@ use std::str::FromStr;
 use crate::sim::Run;
 
 mod csv;
+pub mod live;
 pub use csv::{csv, csv_row, push_f64, row_values, stream_csv, CsvWriter, CSV_HEADER};
+use live::Temp;
 
 /// Errors while writing output.
 #[derive(Debug, thiserror::Error)]
@@ -42,6 +55,28 @@ pub enum OutputError {
     IsDirectory {
         /// Destination.
         path: String,
+    },
+    /// Two outputs of one command name the same file.
+    #[error("{first} {first_path} and {second} {second_path} are the same file; give each output its own path")]
+    SamePath {
+        /// The first option, e.g. `--out`.
+        first: String,
+        /// Its path, as given.
+        first_path: String,
+        /// The second option, e.g. `--json`.
+        second: String,
+        /// Its path, as given.
+        second_path: String,
+    },
+    /// An output names one of the command's inputs.
+    #[error("{option} {path} is {input}; writing it would replace it: write the output elsewhere")]
+    IsInput {
+        /// The option, e.g. `--out`.
+        option: String,
+        /// The path, as given.
+        path: String,
+        /// What the input is, e.g. "the scenario file".
+        input: String,
     },
     /// Two outputs of one command were both sent to standard output.
     #[error("{first} - and {second} - both ask for standard output; send one of them to a file")]
@@ -132,7 +167,10 @@ impl Destination {
     }
 
     /// Fails early, before any work, when the file cannot be created: its
-    /// directory is missing, or it names a directory.
+    /// directory is missing, it names a directory, or no file can be
+    /// created beside it (a read-only folder, `/proc`): a temporary file is
+    /// created there and removed again. An existing device or FIFO is not
+    /// opened (a FIFO's reader would see the end of its input).
     pub fn check(&self) -> Result<(), OutputError> {
         let Destination::File(path) = self else {
             return Ok(());
@@ -144,12 +182,19 @@ impl Destination {
                 dir: dir.display().to_string(),
             });
         }
-        if path.is_dir() {
-            return Err(OutputError::IsDirectory {
-                path: path.display().to_string(),
-            });
+        match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => {
+                return Err(OutputError::IsDirectory {
+                    path: path.display().to_string(),
+                })
+            }
+            Ok(m) if !m.is_file() => return Ok(()),
+            _ => {}
         }
-        Ok(())
+        probe(path).map_err(|source| OutputError::Io {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     /// Opens the destination for writing. Bytes go to a temporary file that
@@ -175,8 +220,8 @@ impl Destination {
             let file = File::options().write(true).open(path).map_err(err)?;
             Target::Direct(BufWriter::with_capacity(BUFFER, file))
         } else {
-            let tmp = temp_path(path);
-            let file = File::create(&tmp).map_err(err)?;
+            let tmp = Temp::reserve(temp_path(path));
+            let file = File::create(tmp.path()).map_err(err)?;
             Target::Temp {
                 file: BufWriter::with_capacity(BUFFER, file),
                 tmp,
@@ -190,9 +235,173 @@ impl Destination {
 
     /// Writes `bytes` as the whole content (atomically for a file).
     pub fn write_all(&self, bytes: &[u8]) -> Result<(), OutputError> {
-        let mut out = self.create()?;
+        let mut outputs = Outputs::default();
+        outputs.write(self, bytes)?;
+        outputs.commit()
+    }
+}
+
+/// Creates the temporary file that writing `path` will create, and removes
+/// it: the folder takes new files.
+fn probe(path: &Path) -> io::Result<()> {
+    let tmp = Temp::reserve(temp_path(path));
+    File::options()
+        .write(true)
+        .create_new(true)
+        .open(tmp.path())
+        .map(drop)
+}
+
+/// What identifies a file: its device and inode when it exists (so that a
+/// link or `./a` and `a` are the same), else its absolute path (through
+/// the real folder).
+#[derive(Debug, PartialEq, Eq)]
+enum Identity {
+    Inode(u64, u64),
+    Path(PathBuf),
+}
+
+fn identity(path: &Path) -> Option<Identity> {
+    if let Ok(m) = std::fs::metadata(path) {
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::MetadataExt;
+            return Some(Identity::Inode(m.dev(), m.ino()));
+        }
+        #[cfg(not(unix))]
+        {
+            let _ = m;
+            return std::fs::canonicalize(path).ok().map(Identity::Path);
+        }
+    }
+    let dir = std::fs::canonicalize(parent_dir(path)).ok()?;
+    Some(Identity::Path(dir.join(path.file_name()?)))
+}
+
+/// `/dev/null` (by any name, standard output included) takes any number of
+/// outputs: what is written there is dropped.
+fn is_null(path: &Path) -> bool {
+    std::fs::canonicalize(path).is_ok_and(|p| p == Path::new("/dev/null"))
+}
+
+/// The file behind a destination: standard output is `/dev/stdout`.
+fn file_of(d: &Destination) -> &Path {
+    match d {
+        Destination::Stdout => Path::new("/dev/stdout"),
+        Destination::File(p) => p,
+    }
+}
+
+/// Fails when two of a command's outputs (`(option, destination)` pairs)
+/// are one file — `a.csv` and `./a.csv`, a link and its target, `-` and
+/// `/dev/stdout` — since the second would replace the first, or when an
+/// output is one of its `inputs` (`(what, path)`, e.g. `("the scenario
+/// file", …)`), which it would replace. `/dev/null` may be named any number
+/// of times. Paths that do not exist yet are compared by their absolute
+/// path.
+pub fn distinct(
+    outputs: &[(&str, Option<&Destination>)],
+    inputs: &[(&str, &Path)],
+) -> Result<(), OutputError> {
+    let outputs: Vec<(&str, &Destination, Identity)> = outputs
+        .iter()
+        .filter_map(|(name, d)| {
+            let d = (*d)?;
+            let path = file_of(d);
+            if is_null(path) {
+                return None;
+            }
+            Some((*name, d, identity(path)?))
+        })
+        .collect();
+    for (i, (first, d, id)) in outputs.iter().enumerate() {
+        if let Some((second, other, _)) = outputs[i + 1..].iter().find(|(.., o)| o == id) {
+            return Err(OutputError::SamePath {
+                first: first.to_string(),
+                first_path: d.to_string_arg(),
+                second: second.to_string(),
+                second_path: other.to_string_arg(),
+            });
+        }
+        if let Some((what, input)) = inputs
+            .iter()
+            .find(|(_, input)| identity(input).as_ref() == Some(id))
+        {
+            return Err(OutputError::IsInput {
+                option: first.to_string(),
+                path: d.to_string_arg(),
+                input: format!("{what} {}", input.display()),
+            });
+        }
+    }
+    Ok(())
+}
+
+impl Destination {
+    /// The argument as the user wrote it (`-` for standard output).
+    fn to_string_arg(&self) -> String {
+        match self {
+            Destination::Stdout => "-".to_string(),
+            Destination::File(p) => p.display().to_string(),
+        }
+    }
+}
+
+/// An output whose bytes are all written: a temporary file waiting to be
+/// renamed into place (removed if dropped first), or nothing more to do (a
+/// device or standard output, already written and flushed).
+pub struct Staged {
+    rename: Option<(Temp, PathBuf)>,
+}
+
+/// The outputs of one command, committed together: each is written in full
+/// (devices and standard output included) before any file is renamed into
+/// place; if any of them fails, the temporary files are removed and no
+/// destination changes. Dropped uncommitted, it removes its temporary files.
+#[derive(Default)]
+pub struct Outputs {
+    staged: Vec<Staged>,
+}
+
+impl Outputs {
+    /// Adds an open output whose bytes are all written: flushes it.
+    pub fn add(&mut self, file: OutputFile) -> Result<(), OutputError> {
+        self.staged.push(file.stage()?);
+        Ok(())
+    }
+
+    /// Writes `bytes` as the whole content of `dest` and adds it.
+    pub fn write(&mut self, dest: &Destination, bytes: &[u8]) -> Result<(), OutputError> {
+        let mut out = dest.create()?;
         out.write_all(bytes).map_err(|e| out.error(e))?;
-        out.commit()
+        self.add(out)
+    }
+
+    /// Renames every file into place, in order. Only a rename can fail
+    /// here (the bytes are written): the files renamed before it stay, the
+    /// rest are removed.
+    pub fn commit(self) -> Result<(), OutputError> {
+        let pending: Vec<(Temp, PathBuf)> =
+            self.staged.into_iter().filter_map(|s| s.rename).collect();
+        let mut renamed = 0;
+        let result = live::commit(|| {
+            for (tmp, path) in &pending {
+                std::fs::rename(tmp.path(), path).map_err(|source| OutputError::Io {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+                renamed += 1;
+            }
+            Ok(())
+        });
+        // Outside the registry's lock, which these take: the renamed are
+        // forgotten, the rest removed.
+        for (k, (tmp, _)) in pending.into_iter().enumerate() {
+            if k < renamed {
+                tmp.disarm();
+            }
+        }
+        result
     }
 }
 
@@ -216,7 +425,7 @@ fn temp_path(path: &Path) -> PathBuf {
 
 enum Target {
     /// A temporary file beside the destination, renamed on commit.
-    Temp { file: BufWriter<File>, tmp: PathBuf },
+    Temp { file: BufWriter<File>, tmp: Temp },
     /// An existing non-regular file (a device, a FIFO), written in place.
     Direct(BufWriter<File>),
     /// Standard output; `closed` once the reader has gone (a broken pipe).
@@ -249,28 +458,33 @@ impl OutputFile {
     /// Finishes: flushes, and for a file renames it into place. There is no
     /// `fsync`: a run that is killed or fails leaves the destination as it
     /// was, but durability across a power cut is left to the OS (the sync
-    /// took 5–10 ms a file here, more than writing the rows).
-    pub fn commit(mut self) -> Result<(), OutputError> {
+    /// took 5–10 ms a file here, more than writing the rows). A command
+    /// with several outputs commits them together with [`Outputs`].
+    pub fn commit(self) -> Result<(), OutputError> {
+        let mut outputs = Outputs::default();
+        outputs.add(self)?;
+        outputs.commit()
+    }
+
+    /// Flushes every byte (to the temporary file, the device or standard
+    /// output); a file still waits to be renamed.
+    fn stage(mut self) -> Result<Staged, OutputError> {
         let target = std::mem::replace(&mut self.target, Target::Done);
         let result = match target {
-            Target::Temp { file, tmp } => {
-                let done = file
-                    .into_inner()
-                    .map_err(io::IntoInnerError::into_error)
-                    .and_then(|_| std::fs::rename(&tmp, &self.path));
-                if done.is_err() {
-                    let _ = std::fs::remove_file(&tmp);
-                }
-                done
-            }
-            Target::Direct(mut file) => file.flush(),
+            Target::Temp { file, tmp } => match file.into_inner() {
+                Ok(_) => Ok(Some((tmp, self.path.clone()))),
+                Err(e) => Err(e.into_error()),
+            },
+            Target::Direct(mut file) => file.flush().map(|()| None),
             Target::Stdout { mut out, closed } => match out.flush() {
                 Err(e) if !closed && e.kind() != io::ErrorKind::BrokenPipe => Err(e),
-                _ => Ok(()),
+                _ => Ok(None),
             },
-            Target::Done => Ok(()),
+            Target::Done => Ok(None),
         };
-        result.map_err(|e| self.error(e))
+        result
+            .map(|rename| Staged { rename })
+            .map_err(|e| self.error(e))
     }
 }
 
@@ -301,14 +515,6 @@ impl Write for OutputFile {
                 }
                 other => other,
             },
-        }
-    }
-}
-
-impl Drop for OutputFile {
-    fn drop(&mut self) {
-        if let Target::Temp { tmp, .. } = &self.target {
-            let _ = std::fs::remove_file(tmp);
         }
     }
 }
@@ -466,5 +672,99 @@ mod tests {
         ));
         assert!(Destination::File(dir.path().join("ok.csv")).check().is_ok());
         assert!(Destination::Stdout.check().is_ok());
+    }
+
+    #[test]
+    fn check_probes_that_a_file_can_be_created() {
+        let e = Destination::File("/proc/x.json".into())
+            .check()
+            .unwrap_err();
+        assert!(matches!(e, OutputError::Io { .. }), "{e:?}");
+        let shown = format!("{:#}", anyhow::Error::new(e));
+        assert!(shown.starts_with("cannot write /proc/x.json: "), "{shown}");
+        assert_eq!(shown.matches("os error").count(), 1, "{shown}");
+        // A device is not opened by the check (a FIFO's reader would see an end).
+        assert!(Destination::File("/dev/full".into()).check().is_ok());
+        let dir = tempfile::tempdir().unwrap();
+        Destination::File(dir.path().join("a")).check().unwrap();
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            0,
+            "the probe is gone"
+        );
+    }
+
+    #[test]
+    fn distinct_finds_one_file_by_two_names_and_outputs_that_are_inputs() {
+        let dir = tempfile::tempdir().unwrap();
+        let a = dir.path().join("a.csv");
+        let dotted = dir.path().join(".").join("a.csv");
+        let (da, dd) = (Destination::File(a.clone()), Destination::File(dotted));
+        let b = Destination::File(dir.path().join("b.csv"));
+        // Not there yet: by the absolute path.
+        let e = distinct(&[("--out", Some(&da)), ("--json", Some(&dd))], &[]).unwrap_err();
+        assert!(matches!(e, OutputError::SamePath { .. }), "{e}");
+        assert!(e.to_string().starts_with("--out "), "{e}");
+        // There, and through a link: by the inode.
+        std::fs::write(&a, "x").unwrap();
+        #[cfg(unix)]
+        {
+            let link = dir.path().join("link.csv");
+            std::os::unix::fs::symlink(&a, &link).unwrap();
+            let dl = Destination::File(link);
+            assert!(distinct(&[("--out", Some(&da)), ("--png", Some(&dl))], &[]).is_err());
+        }
+        assert!(distinct(
+            &[("--out", Some(&da)), ("--json", Some(&b)), ("--png", None)],
+            &[]
+        )
+        .is_ok());
+        let e = distinct(
+            &[("--out", Some(&b)), ("--json", Some(&da))],
+            &[("the scenario file", &a)],
+        )
+        .unwrap_err();
+        assert!(matches!(e, OutputError::IsInput { .. }), "{e}");
+        assert!(e.to_string().contains("--json"), "{e}");
+        // /dev/null takes any number of outputs.
+        let null = Destination::File("/dev/null".into());
+        assert!(distinct(&[("--out", Some(&null)), ("--json", Some(&null))], &[]).is_ok());
+    }
+
+    /// Item 2: one output that fails leaves every file as it was.
+    #[test]
+    fn outputs_are_committed_together_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+        std::fs::write(&a, "old a").unwrap();
+        let full = Destination::File("/dev/full".into());
+        let mut outputs = Outputs::default();
+        outputs
+            .write(&Destination::File(a.clone()), b"new a")
+            .unwrap();
+        assert!(outputs.write(&full, b"lost").is_err());
+        drop(outputs);
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "no temporary file left"
+        );
+        let mut outputs = Outputs::default();
+        outputs
+            .write(&Destination::File(a.clone()), b"new a")
+            .unwrap();
+        outputs
+            .write(&Destination::File(b.clone()), b"new b")
+            .unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&a).unwrap(),
+            "old a",
+            "not before the commit"
+        );
+        outputs.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     }
 }

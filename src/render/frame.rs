@@ -58,9 +58,11 @@ pub fn view_rects(layout: ViewLayout, size_px: [u32; 2]) -> Vec<ViewRect> {
                     w: left,
                     h,
                 },
+                // A 1-pixel-wide target: both views share the pixel (every
+                // rect must lie inside the target, or the scissor is invalid).
                 ViewRect {
                     kind: ViewKind::Phase,
-                    x: left,
+                    x: left.min(w - 1),
                     y: 0,
                     w: (w - left).max(1),
                     h,
