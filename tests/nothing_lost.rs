@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 mod common;
 use common::cli::{intertrack, intertrack_in, spawn_intertrack, stderr};
 
-/// Every path under a folder, with the bytes of each file (`None`: a folder).
+/// Every path under a folder, with the bytes of each regular file (`None`:
+/// a folder).
 type Tree = BTreeMap<PathBuf, Option<Vec<u8>>>;
 
 fn tree(dir: &Path) -> Tree {
@@ -28,8 +29,11 @@ fn tree(dir: &Path) -> Tree {
             if path.is_dir() {
                 into.insert(rel, None);
                 walk(root, &path, into);
-            } else {
+            } else if path.is_file() {
                 into.insert(rel, Some(std::fs::read(&path).unwrap()));
+            } else {
+                // A FIFO: present, not read (that would block).
+                into.insert(rel, Some(b"(not a regular file)".to_vec()));
             }
         }
     }
@@ -354,6 +358,19 @@ fn failing_renders_leave_every_path_as_it_was() {
         let full: Vec<&str> = render.iter().copied().chain(args).collect();
         fails_and_keeps(&f, &full, code, needle);
     }
+    // A FIFO named like an image is not replaced by the finished file.
+    let fifo = f.p("pipe.png");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    fails_and_keeps(
+        &f,
+        &["render", "--t-end", "1", "--out", &fifo, "-q"],
+        Some(2),
+        "not a regular file",
+    );
     let o = intertrack(&["render", "--out", "/proc/x.png", "-q"]);
     assert_eq!(stderr(&o).matches("os error").count(), 1, "{}", stderr(&o));
     // `--out .` in a folder of the user's files.

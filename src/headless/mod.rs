@@ -307,6 +307,15 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     if directory {
         check_frame_dir(&job.out)?;
     } else {
+        // A device or FIFO named like an image would be replaced by the
+        // rename that puts the finished file in place.
+        if std::fs::metadata(&job.out).is_ok_and(|m| !m.is_file()) {
+            return Err(HeadlessError::BadRequest(format!(
+                "--out {}: exists and is not a regular file (a device or FIFO), which the \
+                 finished file would replace; use --out - for standard output",
+                job.out.display()
+            )));
+        }
         crate::output::Destination::File(job.out.clone()).check()?;
     }
 
