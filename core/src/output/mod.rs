@@ -668,7 +668,13 @@ mod tests {
             .check()
             .unwrap_err();
         assert!(matches!(e, OutputError::Io { .. }), "{e:?}");
-        let shown = format!("{:#}", anyhow::Error::new(e));
+        // The chain as the CLI shows it (anyhow's `{:#}`: each cause after ": ").
+        let mut shown = e.to_string();
+        let mut cause = std::error::Error::source(&e);
+        while let Some(c) = cause {
+            shown.push_str(&format!(": {c}"));
+            cause = c.source();
+        }
         assert!(shown.starts_with("cannot write /proc/x.json: "), "{shown}");
         assert_eq!(shown.matches("os error").count(), 1, "{shown}");
         // A device is not opened by the check (a FIFO's reader would see an end).
