@@ -602,3 +602,21 @@ fn stopped_renders_remove_their_temporaries_and_keep_every_file() {
         }
     }
 }
+
+/// `check --json` goes through the same output checks as `simulate`'s: a
+/// destination that cannot be created, or the scenario file itself, is
+/// refused before any work and nothing changes.
+#[test]
+fn failing_checks_leave_every_path_as_it_was() {
+    let f = Folder::new(&["o.json"]);
+    let s = f.scenario("paper.toml", "s.toml");
+    let base = ["check", "--t-end", "1"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--json", "/proc/x.json"], "cannot write /proc/x.json"),
+        (vec!["--scenario", &s, "--json", &s], "the scenario file"),
+    ];
+    for (args, needle) in cases {
+        let full: Vec<&str> = base.iter().copied().chain(args).collect();
+        fails_and_keeps(&f, &full, Some(2), needle);
+    }
+}
