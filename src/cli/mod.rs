@@ -58,7 +58,7 @@ enum Command {
     /// theorem check goes to stderr (or to --json FILE).
     Simulate(SimulateArgs),
     /// Print the theorem check (condition (3.3) read two ways) and the metrics.
-    Check(ScenarioArgs),
+    Check(CheckArgs),
     /// Render frames offscreen (no display needed): PNG, frame directory, GIF,
     /// APNG, or MP4 through ffmpeg.
     ///
@@ -70,12 +70,7 @@ enum Command {
     /// Map where and how well the law works over one or two parameters (the
     /// atlas): one simulation per cell on every core, a CSV row per cell
     /// (y outer, x inner), and a heatmap against Theorem 1's boundary.
-    ///
-    /// Axes are KEY=LO:HI:N (any numeric --set key, or duty = Δ/T, which sets
-    /// the width to duty × period). Columns: the axis keys, then
-    /// status,first_entry_time,settling_time,active_fraction,effort_l2,
-    /// effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,
-    /// holds_printed,holds_proof. `sweep merge` joins --shard parts.
+    #[command(long_about = sweep::long_about())]
     Sweep(SweepArgs),
     /// Run a digital controller N times over its measurement noise (run i
     /// is `simulate` with digital.seed = S + i) and write percentile bands
@@ -113,14 +108,34 @@ struct ScenarioArgs {
     /// paper's example; a built-in copy is used if the file is not found).
     #[arg(long, value_name = "FILE")]
     scenario: Option<PathBuf>,
-    /// Override a scenario value, e.g. --set rho=12 --set schedule.width=0.05.
-    /// Short keys: k1 k2 rho set controller period width schedule seed d x0
-    /// y0 theta0 reference t_end sample_dt; any dotted key works too.
-    #[arg(long = "set", value_name = "KEY=VALUE")]
+    #[arg(long = "set", value_name = "KEY=VALUE", help = set_help())]
     sets: Vec<String>,
     /// Horizon in seconds (same as --set t_end=SECONDS).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
     t_end: Option<String>,
+}
+
+/// The help of `--set`, with every short key (from the scenario's table).
+fn set_help() -> String {
+    format!(
+        "Override a scenario value, e.g. --set rho=12 --set schedule.width=0.05. Short keys: {}; any dotted key works too. `seed` is the scenario's one random source: schedule.seed for a random schedule, digital.seed for a [digital] controller.",
+        crate::scenario::short_keys()
+    )
+}
+
+/// `intertrack check`: the scenario and where the summary goes.
+#[derive(Args, Debug)]
+#[command(after_help = "Examples:\n  \
+    intertrack check --set theta0=2\n  \
+    intertrack check --scenario assets/scenarios/printed-only.toml --json summary.json\n\n\
+    Exit codes: 0 success, 2 bad input (nothing written), 1 the simulation could not finish.")]
+struct CheckArgs {
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Write the summary as JSON (the same as `simulate --json`) to FILE, or
+    /// - for stdout, instead of the text report.
+    #[arg(long, value_name = "FILE|-")]
+    json: Option<crate::output::Destination>,
 }
 
 /// What went wrong, with its exit code.
@@ -144,7 +159,13 @@ impl From<ScenarioError> for Failure {
 
 /// Runs the CLI with the process arguments; returns the exit code.
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return argument_error(&e),
+    };
+    if !matches!(cli.command, Some(Command::Gui(_)) | None) {
+        remove_temporaries_on_signals();
+    }
     let result = match cli.command {
         Some(Command::Simulate(args)) => run_simulate(&args),
         Some(Command::Check(args)) => run_check(&args),
@@ -171,6 +192,66 @@ pub fn main() -> ExitCode {
     }
 }
 
+/// A command line clap refused: its one-line error and, where clap has one,
+/// its tip, then exit 2; `--help` and `--version` print in full, exit 0.
+fn argument_error(e: &clap::Error) -> ExitCode {
+    if !e.use_stderr() {
+        // --help, --version: not an error.
+        let _ = e.print();
+        return ExitCode::SUCCESS;
+    }
+    eprint!("{}", short_clap_error(&e.render().to_string()));
+    ExitCode::from(2)
+}
+
+/// clap's rendered error (3 to 7 lines: error, tip, usage, pointer to
+/// --help) cut to the error and its first tip, if any, one line each.
+fn short_clap_error(rendered: &str) -> String {
+    // The error is the first paragraph (a list of missing arguments follows
+    // its line, indented): joined into one line.
+    let error: Vec<&str> = rendered
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.is_empty())
+        .collect();
+    let mut out = if error.is_empty() {
+        "error: invalid arguments".to_string()
+    } else {
+        error.join(" ")
+    };
+    out.push('\n');
+    if let Some(tip) = rendered
+        .lines()
+        .map(str::trim)
+        .find(|l| l.starts_with("tip:"))
+    {
+        out.push_str(&format!("  {tip}\n"));
+    }
+    out
+}
+
+/// On SIGINT (Ctrl-C) or SIGTERM, removes the temporary files and folders
+/// of the outputs being written ([`crate::output::live::stop`]), then dies
+/// of the signal as it would have without the handler (a shell shows 130
+/// or 143): existing files are kept, nothing half-written is left. Dying
+/// of the signal, not `exit`, also runs no exit handlers while the GPU
+/// driver's threads are still at work (an `exit` there crashed lavapipe).
+/// Without the handler (it could not be installed) the default applies:
+/// the process dies, temporary files stay.
+fn remove_temporaries_on_signals() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            crate::output::live::stop(128 + signal, || {
+                let _ = signal_hook::low_level::emulate_default_handler(signal);
+            });
+        }
+    });
+}
+
 /// The base scenario as a template: `--scenario`, else the default file,
 /// else the built-in copy; with `--set`, `--t-end` and the `extra` keys.
 fn load_template(
@@ -192,6 +273,34 @@ fn load_template(
         None => Template::parse(PAPER_TOML, "<built-in paper.toml>", &sets)?,
     };
     Ok(template)
+}
+
+/// The scenario file the arguments read, if any (see [`load_template`]).
+fn scenario_file(args: &ScenarioArgs) -> Option<&Path> {
+    match &args.scenario {
+        Some(path) => Some(path),
+        None => Some(Path::new(DEFAULT_SCENARIO)).filter(|p| p.exists()),
+    }
+}
+
+/// Checks a command's outputs before any work: no two are one file, none
+/// is the scenario file, and each can be created
+/// ([`crate::output::distinct`], [`crate::output::Destination::check`]).
+fn check_outputs(
+    outputs: &[(&str, Option<&crate::output::Destination>)],
+    scenario: &ScenarioArgs,
+) -> Result<(), Failure> {
+    let inputs: Vec<(&str, &Path)> = scenario_file(scenario)
+        .map(|p| ("the scenario file", p))
+        .into_iter()
+        .collect();
+    crate::output::distinct(outputs, &inputs)?;
+    for (_, d) in outputs {
+        if let Some(d) = d {
+            d.check()?;
+        }
+    }
+    Ok(())
 }
 
 /// The validated scenario the arguments name (see [`load_template`]).

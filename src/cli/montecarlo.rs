@@ -5,12 +5,10 @@ use std::time::Instant;
 
 use clap::Args;
 
-use super::{load, with_progress_bar, Failure, ScenarioArgs};
-use crate::montecarlo::{self, Bands, Config, MonteCarlo, MonteCarloError, Percentiles, Progress};
+use super::{check_outputs, load, with_progress_bar, Failure, ScenarioArgs};
+use crate::montecarlo::table::{bands_csv, summary_json};
+use crate::montecarlo::{self, Config, MonteCarlo, MonteCarloError, Percentiles, Progress};
 use crate::output::{self, Destination};
-
-/// The CSV header, exactly.
-pub const MONTECARLO_HEADER: &str = "t,err_p5,err_p50,err_p95,err_max,inside_fraction";
 
 #[derive(Args, Debug)]
 #[command(after_help = "Examples:\n  \
@@ -20,11 +18,15 @@ pub const MONTECARLO_HEADER: &str = "t,err_p5,err_p50,err_p95,err_max,inside_fra
 pub(super) struct MonteCarloArgs {
     #[command(flatten)]
     pub(super) scenario: ScenarioArgs,
-    /// Number of runs N ≥ 1; run i uses the noise seed S + i.
+    /// Number of runs N ≥ 1; run i uses the noise seed S + i. The exact
+    /// percentiles keep |ẽ| of every run at every sample, N × (8 × samples
+    /// plus 24) bytes: at most 2 GiB (133 949 runs of 2 001 samples); more
+    /// is refused before any run.
     #[arg(long, value_name = "N")]
     pub(super) runs: usize,
-    /// Base noise seed S (default: the scenario's digital.seed).
-    #[arg(long, value_name = "S")]
+    /// Base noise seed S, an integer in 0..=9223372036854775807 with
+    /// S + N − 1 in that range too (default: the scenario's digital.seed).
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = parse_seed)]
     pub(super) seed: Option<u64>,
     /// Output sample step in seconds (same as --set sample_dt=SECONDS).
     #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
@@ -35,12 +37,28 @@ pub(super) struct MonteCarloArgs {
     /// Write the summary as JSON to FILE (or - for stdout) instead of text to stderr.
     #[arg(long, value_name = "FILE|-")]
     pub(super) json: Option<Destination>,
-    /// Worker threads (default: one per core). Results do not depend on it.
+    /// Worker threads (default: one per core), capped at the number of runs
+    /// and of cores: more would not help. Results do not depend on it.
     #[arg(long, value_name = "N")]
     pub(super) threads: Option<usize>,
     /// No progress bar, no note and no summary.
     #[arg(long, short)]
     pub(super) quiet: bool,
+}
+
+/// `--seed S`: a seed in the range of `digital.seed` (see
+/// [`MAX_SEED`](crate::scenario::MAX_SEED)).
+fn parse_seed(text: &str) -> Result<u64, String> {
+    text.trim()
+        .parse::<u64>()
+        .ok()
+        .filter(|&s| s <= crate::scenario::MAX_SEED)
+        .ok_or_else(|| {
+            format!(
+                "must be a non-negative integer, at most {} (the range of digital.seed)",
+                crate::scenario::MAX_SEED
+            )
+        })
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {
@@ -67,11 +85,10 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
         base_seed: args.seed.unwrap_or(digital.seed),
         threads: args.threads.unwrap_or(0),
     };
-    montecarlo::check(problem, &config).map_err(input)?;
-    output::one_stdout(&[("--out", Some(&args.out)), ("--json", args.json.as_ref())])?;
-    for d in std::iter::once(&args.out).chain(&args.json) {
-        d.check()?;
-    }
+    montecarlo::check(problem, &scenario.options, &config).map_err(input)?;
+    let outputs = [("--out", Some(&args.out)), ("--json", args.json.as_ref())];
+    output::one_stdout(&outputs)?;
+    check_outputs(&outputs, &args.scenario)?;
     if !montecarlo::has_noise(problem) && !args.quiet {
         eprintln!(
             "note: digital.noise_position = digital.noise_heading = 0: every run is the same run (the bands collapse onto it)"
@@ -94,75 +111,25 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
     };
     let elapsed = started.elapsed().as_secs_f64();
 
-    let csv = bands_csv(&mc.bands);
-    args.out.write_all(&csv)?;
+    // Both outputs complete before either is renamed into place.
+    let mut outputs = output::Outputs::default();
+    outputs.write(&args.out, &bands_csv(&mc.bands))?;
+    if let Some(json) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&summary_json(&mc)).map_err(|e| Failure::Run(e.into()))?;
+        outputs.write(json, text.as_bytes())?;
+    }
+    outputs.commit()?;
     for f in mc.summary.failures.iter().take(5) {
         eprintln!(
             "warning: run {} (seed {}) failed: {}",
             f.run, f.seed, f.reason
         );
     }
-    if let Some(json) = &args.json {
-        let text =
-            serde_json::to_string_pretty(&summary_json(&mc)).map_err(|e| Failure::Run(e.into()))?;
-        json.write_all(text.as_bytes())?;
-    } else if !args.quiet {
+    if args.json.is_none() && !args.quiet {
         eprint!("{}", summary_text(&mc, elapsed));
     }
     Ok(())
-}
-
-/// The bands as CSV: [`MONTECARLO_HEADER`], then one row per sample time.
-pub fn bands_csv(b: &Bands) -> Vec<u8> {
-    let mut buf = Vec::with_capacity(64 + b.t.len() * 120);
-    buf.extend_from_slice(MONTECARLO_HEADER.as_bytes());
-    buf.push(b'\n');
-    let mut fmt = ryu::Buffer::new();
-    for i in 0..b.t.len() {
-        let row = [
-            b.t[i],
-            b.p5[i],
-            b.p50[i],
-            b.p95[i],
-            b.max[i],
-            b.inside_fraction[i],
-        ];
-        for (k, v) in row.into_iter().enumerate() {
-            if k > 0 {
-                buf.push(b',');
-            }
-            output::push_f64(&mut buf, v, &mut fmt);
-        }
-        buf.push(b'\n');
-    }
-    buf
-}
-
-fn percentiles_json(p: Option<Percentiles>) -> serde_json::Value {
-    p.map_or(
-        serde_json::Value::Null,
-        |p| serde_json::json!({ "p5": p.p5, "p50": p.p50, "p95": p.p95 }),
-    )
-}
-
-/// The summary as JSON.
-pub fn summary_json(mc: &MonteCarlo) -> serde_json::Value {
-    let s = &mc.summary;
-    serde_json::json!({
-        "runs": s.runs,
-        "base_seed": s.base_seed,
-        "finished": s.finished,
-        "entered": s.entered,
-        "settled": s.settled,
-        "first_entry_time": percentiles_json(s.first_entry),
-        "settling_time": percentiles_json(s.settling_time),
-        "saturated_fraction": percentiles_json(s.saturated_fraction),
-        "failures": s.failures.iter().map(|f| serde_json::json!({
-            "run": f.run,
-            "seed": f.seed,
-            "reason": f.reason,
-        })).collect::<Vec<_>>(),
-    })
 }
 
 fn summary_text(mc: &MonteCarlo, elapsed: f64) -> String {

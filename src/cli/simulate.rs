@@ -4,10 +4,10 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 
-use super::{load, Failure, ScenarioArgs};
+use super::{check_outputs, load, CheckArgs, Failure, ScenarioArgs};
 use crate::output::{self, Destination};
 use crate::scenario::Scenario;
-use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink};
+use crate::sim::{simulate, simulate_into, Mode, Run, Sample, SampleSink, Short};
 
 #[derive(Args, Debug)]
 pub(super) struct SimulateArgs {
@@ -43,10 +43,8 @@ fn run(scenario: &Scenario) -> Result<Run, Failure> {
 pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     output::one_stdout(&[("--out", Some(&args.out)), ("--json", args.json.as_ref())])?;
     let scenario = load(&args.scenario, &[("sample_dt", &args.sample_dt)])?;
-    args.out.check()?;
-    if let Some(json) = &args.json {
-        json.check()?;
-    }
+    let outputs = [("--out", Some(&args.out)), ("--json", args.json.as_ref())];
+    check_outputs(&outputs, &args.scenario)?;
     // Rows are formatted on worker threads while the simulation runs and
     // written here in order: memory does not grow with the number of rows.
     let mut out = args.out.create()?;
@@ -66,13 +64,17 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     if let Err(e) = written {
         return Err(args.out.io_error(e).into());
     }
-    out.commit()?;
+    // Both outputs complete before either is renamed into place.
+    let mut outputs = output::Outputs::default();
+    outputs.add(out)?;
     if let Some(json) = &args.json {
         let mut text = serde_json::to_string_pretty(&output::summary_json(&run))
             .map_err(|e| Failure::Run(e.into()))?;
         text.push('\n');
-        json.write_all(text.as_bytes())?;
-    } else if !args.quiet {
+        outputs.write(json, text.as_bytes())?;
+    }
+    outputs.commit()?;
+    if args.json.is_none() && !args.quiet {
         eprint!("{}", report(&scenario, &run));
     }
     Ok(())
@@ -206,10 +208,24 @@ impl SampleSink for Progress<'_> {
     }
 }
 
-pub(super) fn run_check(args: &ScenarioArgs) -> Result<(), Failure> {
-    let scenario = load(args, &[])?;
+pub(super) fn run_check(args: &CheckArgs) -> Result<(), Failure> {
+    let scenario = load(&args.scenario, &[])?;
+    // (`--json` naming the scenario file would overwrite it.)
+    check_outputs(&[("--json", args.json.as_ref())], &args.scenario)?;
     let run = run(&scenario)?;
-    print!("{}", report(&scenario, &run));
+    match &args.json {
+        Some(json) => write_summary_json(json, &run)?,
+        None => print!("{}", report(&scenario, &run)),
+    }
+    Ok(())
+}
+
+/// `simulate --json`'s summary of `run` (the same text), written to `json`.
+fn write_summary_json(json: &Destination, run: &Run) -> Result<(), Failure> {
+    let mut text = serde_json::to_string_pretty(&output::summary_json(run))
+        .map_err(|e| Failure::Run(e.into()))?;
+    text.push('\n');
+    json.write_all(text.as_bytes())?;
     Ok(())
 }
 
@@ -229,14 +245,19 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
     let _ = writeln!(
         s,
         "  d = {}, k1 = {}, k2 = {}, rho = {}, T = {}, widths {}, set = {}, controller = {:?}, reference = {}",
-        p.robot.d,
-        p.controller.k1,
-        p.controller.k2,
-        p.controller.rho,
-        p.schedule.period(),
+        Short(p.robot.d),
+        Short(p.controller.k1),
+        Short(p.controller.k2),
+        Short(p.controller.rho),
+        Short(p.schedule.period()),
         match p.schedule.width_range() {
-            (a, b) if a == b => format!("Δ = {a}"),
-            (a, b) => format!("Δ ∈ [{a}, {b}] ({})", p.schedule.kind_name()),
+            (a, b) if a == b => format!("Δ = {}", Short(a)),
+            (a, b) => format!(
+                "Δ ∈ [{}, {}] ({})",
+                Short(a),
+                Short(b),
+                p.schedule.kind_name()
+            ),
         },
         p.controller.set.as_str(),
         p.controller.kind,
@@ -245,7 +266,8 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
     let _ = writeln!(
         s,
         "theorem 1, condition (3.3): v_max = {}, 2ρ·v_max·T = {:.6}",
-        th.v_max, th.lhs
+        Short(th.v_max),
+        th.lhs
     );
     let _ = writeln!(
         s,
@@ -302,12 +324,12 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
             );
         }
     }
-    let _ = writeln!(s, "metrics over {} s:", scenario.options.t_end);
+    let _ = writeln!(s, "metrics over {} s:", Short(scenario.options.t_end));
     let _ = writeln!(s, "  first entry into the set: {}", fmt_time(m.first_entry));
     let _ = writeln!(
         s,
         "  settling time (|ẽ| < {} m for good): {}",
-        scenario.options.settle_tol,
+        Short(scenario.options.settle_tol),
         fmt_time(m.settling_time)
     );
     let _ = writeln!(
