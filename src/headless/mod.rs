@@ -336,7 +336,16 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
         FrameTimes::Range { fps, .. } => fps,
         FrameTimes::At(_) => 1.0,
     };
-    let tmp = Temp::reserve(temp_path(&job.out, directory));
+    // A file named through a symbolic link replaces the link's target, not
+    // the link (as `simulate --out` does).
+    let real_out = match directory {
+        true => job.out.clone(),
+        false => crate::output::resolve_links(&job.out).map_err(|source| HeadlessError::Io {
+            path: job.out.display().to_string(),
+            source,
+        })?,
+    };
+    let tmp = Temp::reserve(temp_path(&real_out, directory));
     let result = (|| -> Result<(), HeadlessError> {
         match kind {
             OutputKind::Png => {
@@ -405,7 +414,7 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
     let committed = if directory {
         commit_frames(tmp, &job.out, times.len())
     } else {
-        let renamed = live::commit(|| std::fs::rename(tmp.path(), &job.out));
+        let renamed = live::commit(|| std::fs::rename(tmp.path(), &real_out));
         if renamed.is_ok() {
             tmp.disarm();
         }

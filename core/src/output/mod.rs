@@ -50,6 +50,15 @@ pub enum OutputError {
         /// Its (missing) directory.
         dir: String,
     },
+    /// What should be the destination's directory is a file (or another
+    /// thing that is not a directory).
+    #[error("cannot write {path}: {dir} is not a directory")]
+    NotADirectory {
+        /// Destination.
+        path: String,
+        /// What stands where its directory should be.
+        dir: String,
+    },
     /// The destination is a directory.
     #[error("cannot write {path}: it is a directory")]
     IsDirectory {
@@ -172,29 +181,38 @@ impl Destination {
     /// created there and removed again. An existing device or FIFO is not
     /// opened (a FIFO's reader would see the end of its input).
     pub fn check(&self) -> Result<(), OutputError> {
-        let Destination::File(path) = self else {
+        let Destination::File(named) = self else {
             return Ok(());
         };
+        let err = |source| OutputError::Io {
+            path: named.display().to_string(),
+            source,
+        };
+        let real = resolve_links(named).map_err(err)?;
+        let path = &real;
         let dir = parent_dir(path);
+        if dir.exists() && !dir.is_dir() {
+            return Err(OutputError::NotADirectory {
+                path: named.display().to_string(),
+                dir: dir.display().to_string(),
+            });
+        }
         if !dir.is_dir() {
             return Err(OutputError::NoDirectory {
-                path: path.display().to_string(),
+                path: named.display().to_string(),
                 dir: dir.display().to_string(),
             });
         }
         match std::fs::metadata(path) {
             Ok(m) if m.is_dir() => {
                 return Err(OutputError::IsDirectory {
-                    path: path.display().to_string(),
+                    path: named.display().to_string(),
                 })
             }
             Ok(m) if !m.is_file() => return Ok(()),
             _ => {}
         }
-        probe(path).map_err(|source| OutputError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        probe(path).map_err(err)
     }
 
     /// Opens the destination for writing. Bytes go to a temporary file that
@@ -208,19 +226,22 @@ impl Destination {
                     closed: false,
                 },
                 path: PathBuf::from("-"),
+                real: PathBuf::from("-"),
             });
         };
         let err = |source| OutputError::Io {
             path: path.display().to_string(),
             source,
         };
+        // A symbolic link is written through: its target is what is replaced.
+        let real = resolve_links(path).map_err(err)?;
         // A device or FIFO is written in place: a rename would replace it.
-        let special = std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir());
+        let special = std::fs::metadata(&real).is_ok_and(|m| !m.is_file() && !m.is_dir());
         let target = if special {
-            let file = File::options().write(true).open(path).map_err(err)?;
+            let file = File::options().write(true).open(&real).map_err(err)?;
             Target::Direct(BufWriter::with_capacity(BUFFER, file))
         } else {
-            let tmp = Temp::reserve(temp_path(path));
+            let tmp = Temp::reserve(temp_path(&real));
             let file = File::create(tmp.path()).map_err(err)?;
             Target::Temp {
                 file: BufWriter::with_capacity(BUFFER, file),
@@ -230,6 +251,7 @@ impl Destination {
         Ok(OutputFile {
             target,
             path: path.clone(),
+            real,
         })
     }
 
@@ -408,6 +430,30 @@ impl Outputs {
 /// Buffer size of output files (and the CSV writer's chunks).
 const BUFFER: usize = 64 * 1024;
 
+/// The file `path` names with its symbolic links followed (each relative to
+/// the link's folder), so that writing through a link replaces its target and
+/// keeps the link, as a shell's `>` does; a target that does not exist yet is
+/// fine (it will be created). A loop, or more than 40 links, is an error.
+pub fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p)?;
+                p = if target.is_absolute() {
+                    target
+                } else {
+                    parent_dir(&p).join(target)
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(io::Error::other(
+        "too many levels of symbolic links (a loop?)",
+    ))
+}
+
 fn parent_dir(path: &Path) -> &Path {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -443,7 +489,10 @@ enum Target {
 /// an error: the rest of the output is dropped.
 pub struct OutputFile {
     target: Target,
+    /// The destination as named (for messages).
     path: PathBuf,
+    /// The file it names, symbolic links followed: what is replaced.
+    real: PathBuf,
 }
 
 impl OutputFile {
@@ -472,7 +521,7 @@ impl OutputFile {
         let target = std::mem::replace(&mut self.target, Target::Done);
         let result = match target {
             Target::Temp { file, tmp } => match file.into_inner() {
-                Ok(_) => Ok(Some((tmp, self.path.clone()))),
+                Ok(_) => Ok(Some((tmp, self.real.clone()))),
                 Err(e) => Err(e.into_error()),
             },
             Target::Direct(mut file) => file.flush().map(|()| None),
@@ -653,6 +702,12 @@ mod tests {
             missing.check(),
             Err(OutputError::NoDirectory { .. })
         ));
+        // A file where the folder should be: said so, not "does not exist".
+        std::fs::write(dir.path().join("file"), "x").unwrap();
+        let under_file = Destination::File(dir.path().join("file/x.csv"));
+        let e = under_file.check().unwrap_err();
+        assert!(matches!(e, OutputError::NotADirectory { .. }), "{e:?}");
+        assert!(e.to_string().ends_with("file is not a directory"), "{e}");
         let is_dir = Destination::File(dir.path().to_path_buf());
         assert!(matches!(
             is_dir.check(),
@@ -660,6 +715,46 @@ mod tests {
         ));
         assert!(Destination::File(dir.path().join("ok.csv")).check().is_ok());
         assert!(Destination::Stdout.check().is_ok());
+    }
+
+    /// A symbolic link is written through, as a shell's `>` does: its
+    /// target gets the bytes and the link stays a link (it was replaced by a
+    /// regular file); a link to a file not yet there creates it; a loop is
+    /// refused and left as it was.
+    #[test]
+    fn links_are_written_through_and_loops_refused() {
+        use std::os::unix::fs::symlink;
+        let dir = tempfile::tempdir().unwrap();
+        let (target, link) = (dir.path().join("t.csv"), dir.path().join("l.csv"));
+        std::fs::write(&target, "old").unwrap();
+        symlink("t.csv", &link).unwrap();
+        Destination::File(link.clone()).write_all(b"new").unwrap();
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read(&target).unwrap(), b"new");
+        // A link to a file that does not exist yet: the file is created.
+        let (later, dangling) = (dir.path().join("later.csv"), dir.path().join("d.csv"));
+        symlink(&later, &dangling).unwrap();
+        Destination::File(dangling.clone()).write_all(b"x").unwrap();
+        assert_eq!(std::fs::read(&later).unwrap(), b"x");
+        assert!(std::fs::symlink_metadata(&dangling)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        // A loop: refused by the check and by the write; the link stays.
+        let looped = dir.path().join("loop");
+        symlink("loop", &looped).unwrap();
+        let e = Destination::File(looped.clone()).check().unwrap_err();
+        assert!(e.to_string().starts_with("cannot write"), "{e}");
+        assert!(Destination::File(looped.clone()).write_all(b"y").is_err());
+        assert_eq!(std::fs::read_link(&looped).unwrap(), Path::new("loop"));
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names.len(), 5, "no temporary file left: {names:?}");
     }
 
     #[test]
