@@ -50,20 +50,16 @@ impl Metric {
     /// Every `--metric` value: each numeric CSV column, in column order
     /// (the summary metrics of [`Metric::ALL`], then the two verdicts of
     /// (3.3) as 1 or 0).
-    pub const ACCEPTED: [Metric; 12] = [
-        Metric::FirstEntryTime,
-        Metric::SettlingTime,
-        Metric::ActiveFraction,
-        Metric::EffortL2,
-        Metric::EffortL1,
-        Metric::PeakV,
-        Metric::PeakOmega,
-        Metric::Switches,
-        Metric::TimeSliding,
-        Metric::WorstRatio,
-        Metric::HoldsPrinted,
-        Metric::HoldsProof,
-    ];
+    pub const ACCEPTED: [Metric; 12] = {
+        let mut accepted = [Metric::HoldsProof; 12];
+        let mut i = 0;
+        while i < Metric::ALL.len() {
+            accepted[i] = Metric::ALL[i];
+            i += 1;
+        }
+        accepted[10] = Metric::HoldsPrinted;
+        accepted
+    };
 
     /// The accepted `--metric` names, space-separated (for help texts).
     pub fn names() -> String {
