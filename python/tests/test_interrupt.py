@@ -24,8 +24,12 @@ SCRIPT = textwrap.dedent(
             sc = it.Scenario.paper().set(theta0=2, t_end=200)
             result = it.sweep(sc, "period=0.02:0.5:64", "duty=0.1:0.9:64")
         else:
-            sc = it.Scenario.shipped("gritsbot").set({"digital.noise_position": 0.005, "t_end": 200})
-            result = it.montecarlo(sc, runs=100000)
+            # 20 000 runs of 200 s (about 10 s of work), sampled each second:
+            # 32 MB of bands, well under the study's 2 GiB bound.
+            sc = it.Scenario.shipped("gritsbot").set(
+                {"digital.noise_position": 0.005, "t_end": 200, "sample_dt": 1.0}
+            )
+            result = it.montecarlo(sc, runs=20000)
     except KeyboardInterrupt:
         print("interrupted", time.monotonic(), result is None, flush=True)
         sys.exit(42)

@@ -98,8 +98,9 @@ def test_a_missing_frame_library_is_a_one_line_import_error(monkeypatch):
 
 
 def test_a_run_that_fails_raises_simulation_error():
-    # A step budget far too small for the horizon: the run stops midway.
-    sc = it.Scenario.paper().set({"theta0": 2, "simulation.max_steps": 50})
+    # A step budget too small for the horizon but above the up-front
+    # estimate (t_end / h_max = 400 steps): the run stops midway.
+    sc = it.Scenario.paper().set({"theta0": 2, "simulation.max_steps": 400})
     with pytest.raises(it.SimulationError, match="^scenario paper: ") as e:
         it.simulate(sc)
     assert isinstance(e.value, RuntimeError) and isinstance(e.value, it.IntertrackError)
