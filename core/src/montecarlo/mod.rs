@@ -411,26 +411,6 @@ pub fn run(
     study.finish().map(Some)
 }
 
-/// Bands and summary of the runs `results` (in index order): a [`Study`]
-/// fed with every result.
-pub fn reduce(
-    opts: &SimOptions,
-    config: &Config,
-    results: &[RunResult],
-) -> Result<MonteCarlo, MonteCarloError> {
-    let mut study = Study::new(
-        opts,
-        &Config {
-            runs: results.len(),
-            ..*config
-        },
-    )?;
-    for (i, r) in results.iter().enumerate() {
-        study.add(i, r.clone());
-    }
-    study.finish()
-}
-
 /// A study being reduced: the runs are added one by one, in any order, each
 /// trace folded in and dropped. Keeps what the exact percentiles need (see
 /// the module's notes on memory), nothing per run beyond that.
@@ -602,6 +582,26 @@ mod tests {
     }
 
     /// A finished run with `error` as its trace, or a failure.
+    /// Bands and summary of the runs `results` (in index order): a [`Study`]
+    /// fed with every result.
+    fn reduce(
+        opts: &SimOptions,
+        config: &Config,
+        results: &[RunResult],
+    ) -> Result<MonteCarlo, MonteCarloError> {
+        let mut study = Study::new(
+            opts,
+            &Config {
+                runs: results.len(),
+                ..*config
+            },
+        )?;
+        for (i, r) in results.iter().enumerate() {
+            study.add(i, r.clone());
+        }
+        study.finish()
+    }
+
     fn fake(seed: u64, error: Option<&[f64]>) -> RunResult {
         let p = crate::scenario::Scenario::paper().problem;
         RunResult {

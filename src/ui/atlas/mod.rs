@@ -284,11 +284,6 @@ impl AtlasState {
         self.restart_at = None;
     }
 
-    /// Asks for a restart after [`DEBOUNCE`].
-    pub fn request_restart(&mut self, now: Instant) {
-        self.restart_at = Some(now + DEBOUNCE);
-    }
-
     /// Restarts at once (the Restart button).
     pub fn restart_now(&mut self) {
         self.restart_at = Some(Instant::now());
