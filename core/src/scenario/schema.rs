@@ -1,6 +1,6 @@
 //! The on-disk schema of scenario files and its validation.
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 use serde::Deserialize;
 
 use super::{Scenario, ScenarioError};
@@ -283,13 +283,13 @@ impl Check<'_> {
         u64::try_from(v).map_err(|_| self.fail(key, v, seed_rule()))
     }
 
-    fn vec2(&self, key: &str, v: [f64; 2]) -> Result<Vec2, ScenarioError> {
+    fn vec2(&self, key: &str, v: [f64; 2]) -> Result<DVec2, ScenarioError> {
         for c in v {
             if !c.is_finite() {
                 return Err(self.fail(key, format!("{v:?}"), "components must be finite numbers"));
             }
         }
-        Ok(Vec2::new(v[0], v[1]))
+        Ok(DVec2::new(v[0], v[1]))
     }
 
     fn required<T>(&self, key: &str, v: Option<T>, kind: &str) -> Result<T, ScenarioError> {
@@ -331,7 +331,7 @@ impl FileScenario {
             return Err(c.fail("robot.d", Short(d), "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)"));
         }
         let initial = Pose {
-            m: Vec2::new(c.finite("robot.x0", r.x0)?, c.finite("robot.y0", r.y0)?),
+            m: DVec2::new(c.finite("robot.x0", r.x0)?, c.finite("robot.y0", r.y0)?),
             theta: c.finite("robot.theta0", r.theta0)?,
         };
         let width = r.width.map(|w| c.positive("robot.width", w)).transpose()?;

@@ -16,7 +16,7 @@
 use std::cell::Cell;
 use std::collections::VecDeque;
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use super::hybrid::accumulate::{Output, Settle};
 use super::hybrid::events::illinois;
@@ -28,8 +28,8 @@ use super::robot::{Digital, Disturbance};
 use super::theorem::TheoremCheck;
 
 /// `a` rotated by the angle whose (cos, sin) is `r`.
-fn rotate(a: Vec2, r: Vec2) -> Vec2 {
-    Vec2::new(a.x * r.x - a.y * r.y, a.x * r.y + a.y * r.x)
+fn rotate(a: DVec2, r: DVec2) -> DVec2 {
+    DVec2::new(a.x * r.x - a.y * r.y, a.x * r.y + a.y * r.x)
 }
 
 /// sin(x)/x, given s = sin(x): its Taylor series where |x| < 1e-4 (exact to
@@ -51,17 +51,17 @@ fn sinc(x: f64, s: f64) -> f64 {
 /// its series where x is small.
 fn arc_with_heading(
     pose: Pose,
-    heading: Vec2,
+    heading: DVec2,
     u: Input,
     w: Option<&Disturbance>,
     t0: f64,
     h: f64,
-) -> (Pose, Vec2) {
+) -> (Pose, DVec2) {
     let turn = u.omega + w.map_or(0.0, |w| w.omega);
     let half = 0.5 * turn * h;
     let (s, c) = half.sin_cos();
     let sinc = sinc(half, s);
-    let half_turn = Vec2::new(c, s);
+    let half_turn = DVec2::new(c, s);
     let mid = rotate(heading, half_turn);
     let mut m = pose.m + mid * (u.v * h * sinc);
     if let Some(w) = w {
@@ -79,7 +79,7 @@ fn arc_with_heading(
 /// digital loop moves on between input changes.
 pub fn arc(pose: Pose, u: Input, w: Option<&Disturbance>, t0: f64, h: f64) -> Pose {
     let (sin, cos) = pose.theta.sin_cos();
-    arc_with_heading(pose, Vec2::new(cos, sin), u, w, t0, h).0
+    arc_with_heading(pose, DVec2::new(cos, sin), u, w, t0, h).0
 }
 
 /// One command of the controller.
@@ -98,7 +98,7 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
     let t = digital.sample_time(j);
     let (dx, dy, dtheta) = digital.noise(j);
     let measured = Pose {
-        m: true_pose.m + Vec2::new(dx, dy),
+        m: true_pose.m + DVec2::new(dx, dy),
         theta: true_pose.theta + dtheta,
     };
     let d = problem.robot.d;
@@ -150,9 +150,9 @@ struct Loop<'a> {
     t: f64,
     pose: Pose,
     /// (cos θ, sin θ) of `pose`.
-    heading: Vec2,
+    heading: DVec2,
     /// The true error at (t, pose).
-    e: Vec2,
+    e: DVec2,
     /// sup|Ṗ| + sup|drift|: bounds the error's rate with the input.
     rate_bound: f64,
     /// sup|P̈| + sup|ẇ| (the drift's rate of change).
@@ -166,7 +166,7 @@ struct Loop<'a> {
     segments: u64,
     commands: u64,
     /// `scan`'s points still to look at (kept to reuse its allocation).
-    upcoming: Vec<(f64, Vec2)>,
+    upcoming: Vec<(f64, DVec2)>,
     /// Evaluations of the error along an arc by the crossing search.
     evaluations: Cell<u64>,
 }
@@ -178,7 +178,7 @@ impl Loop<'_> {
     }
 
     /// The pose and heading at t on the current arc.
-    fn state_at(&self, t: f64) -> (Pose, Vec2) {
+    fn state_at(&self, t: f64) -> (Pose, DVec2) {
         let (u, _) = self.input();
         arc_with_heading(
             self.pose,
@@ -190,7 +190,7 @@ impl Loop<'_> {
         )
     }
 
-    fn kinematics(&self, t: f64, (pose, heading): (Pose, Vec2)) -> Kinematics {
+    fn kinematics(&self, t: f64, (pose, heading): (Pose, DVec2)) -> Kinematics {
         Kinematics::with_heading(
             &self.problem.reference,
             self.problem.robot.d,
@@ -201,12 +201,12 @@ impl Loop<'_> {
     }
 
     /// The true error at t on the current arc.
-    fn error_at(&self, t: f64) -> Vec2 {
+    fn error_at(&self, t: f64) -> DVec2 {
         self.evaluations.set(self.evaluations.get() + 1);
         self.kinematics(t, self.state_at(t)).e
     }
 
-    fn g(&self, e: Vec2) -> f64 {
+    fn g(&self, e: DVec2) -> f64 {
         let c = &self.problem.controller;
         c.set.g(c.rho, e)
     }
@@ -292,7 +292,7 @@ impl Loop<'_> {
     /// until one does, it is shorter than `MIN_SCAN_WIDTH` of the segment, or
     /// `MAX_SCAN_POINTS` have been looked at. The crossings themselves are
     /// located by Illinois between the two points around them.
-    fn scan(&mut self, u: Input, a: (f64, Vec2), b: (f64, Vec2)) {
+    fn scan(&mut self, u: Input, a: (f64, DVec2), b: (f64, DVec2)) {
         let tol = self.settle.tol;
         // A segment that ends above tol resets the settling candidate anyway.
         let settle_matters = b.1.length() < tol;
@@ -310,7 +310,7 @@ impl Loop<'_> {
         let accel = self.accel_bound + turn.abs() * (u.v.abs() + d.abs() * turn.abs());
         let drift0 = self
             .disturbance
-            .map_or(Vec2::ZERO, |w| w.drift_in_world(a.0));
+            .map_or(DVec2::ZERO, |w| w.drift_in_world(a.0));
         let heading_perp = self.heading.perp();
         let n_dot = self.heading * u.v + heading_perp * (d * turn) + drift0;
         let r0 = (self.problem.reference.velocity(a.0) - n_dot).length();
@@ -330,7 +330,7 @@ impl Loop<'_> {
                 rho * (lip_e + 1.01 * turn.abs() * (e0 + lip_e * since)),
             )
         };
-        let may_hide = |lp: &Self, a: (f64, Vec2), b: (f64, Vec2)| -> bool {
+        let may_hide = |lp: &Self, a: (f64, DVec2), b: (f64, DVec2)| -> bool {
             let w = b.0 - a.0;
             let (lip_e, lip_g) = lips(b.0);
             let (ga, gb) = (lp.g(a.1), lp.g(b.1));
@@ -380,7 +380,7 @@ impl Loop<'_> {
     /// The sub-interval from `a` to `b` of the current arc, in time order:
     /// the first entry if `b` is the first point inside the set, the
     /// settling candidate if |ẽ| comes down through tol in it.
-    fn look_at(&mut self, (ta, ea): (f64, Vec2), (tb, eb): (f64, Vec2)) {
+    fn look_at(&mut self, (ta, ea): (f64, DVec2), (tb, eb): (f64, DVec2)) {
         if self.metrics.first_entry.is_none() && self.g(eb) <= 0.0 {
             // −g goes from < 0 to ≥ 0: the first instant in the set.
             let root = illinois(|t| -self.g(self.error_at(t)), ta, tb, 1e-13);
@@ -444,10 +444,10 @@ pub(crate) fn simulate_digital(
     }
     let disturbance = problem.disturbance.filter(|w| !w.is_zero());
     let drift_bound = disturbance.map_or(0.0, |w| {
-        Vec2::new(w.vx, w.vy).length() + Vec2::new(w.vx_amp, w.vy_amp).length()
+        DVec2::new(w.vx, w.vy).length() + DVec2::new(w.vx_amp, w.vy_amp).length()
     });
     let drift_accel = disturbance.map_or(0.0, |w| {
-        std::f64::consts::TAU * w.frequency.abs() * Vec2::new(w.vx_amp, w.vy_amp).length()
+        std::f64::consts::TAU * w.frequency.abs() * DVec2::new(w.vx_amp, w.vy_amp).length()
     });
     let mut lp = Loop {
         problem,

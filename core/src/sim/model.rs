@@ -1,7 +1,7 @@
 //! The paper's model: the unicycle (2.1), the tracked point N, the body-frame
 //! errors (2.4) and the control laws (3.1)–(3.2).
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use super::reference::Reference;
 use super::robot::{Actuators, Digital, Disturbance};
@@ -11,7 +11,7 @@ use super::schedule::Schedule;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
     /// Axle centre M in the world frame (m).
-    pub m: Vec2,
+    pub m: DVec2,
     /// Heading θ (rad), continuous: never folded into (−π, π].
     pub theta: f64,
 }
@@ -135,32 +135,32 @@ impl std::fmt::Display for Mode {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Kinematics {
     /// Unit heading i_M = (cos θ, sin θ).
-    pub heading: Vec2,
+    pub heading: DVec2,
     /// The tracked point N = M + d·i_M.
-    pub n: Vec2,
+    pub n: DVec2,
     /// The reference point P(t).
-    pub p: Vec2,
+    pub p: DVec2,
     /// Body-frame error ẽ = R(θ)ᵀ (P − N): (ẽx, ẽy).
-    pub e: Vec2,
+    pub e: DVec2,
     /// Feed-forward h = R(θ)ᵀ Ṗ: (h1, h2).
-    pub h: Vec2,
+    pub h: DVec2,
 }
 
 impl Kinematics {
     /// Evaluates N, P, ẽ and h for pose (m, θ) at time t.
-    pub fn new(reference: &Reference, d: f64, t: f64, m: Vec2, theta: f64) -> Self {
+    pub fn new(reference: &Reference, d: f64, t: f64, m: DVec2, theta: f64) -> Self {
         let (sin, cos) = theta.sin_cos();
-        Kinematics::with_heading(reference, d, t, m, Vec2::new(cos, sin))
+        Kinematics::with_heading(reference, d, t, m, DVec2::new(cos, sin))
     }
 
     /// As [`Kinematics::new`], with the unit heading (cos θ, sin θ) given
     /// instead of θ (a caller that has it saves a `sin_cos`).
-    pub fn with_heading(reference: &Reference, d: f64, t: f64, m: Vec2, heading: Vec2) -> Self {
+    pub fn with_heading(reference: &Reference, d: f64, t: f64, m: DVec2, heading: DVec2) -> Self {
         let (cos, sin) = (heading.x, heading.y);
         let n = m + heading * d;
         let (p, p_dot) = reference.position_velocity(t);
         // body_from_world rotates by −θ.
-        let body_from_world = |w: Vec2| Vec2::new(cos * w.x + sin * w.y, -sin * w.x + cos * w.y);
+        let body_from_world = |w: DVec2| DVec2::new(cos * w.x + sin * w.y, -sin * w.x + cos * w.y);
         Kinematics {
             heading,
             n,
@@ -209,8 +209,8 @@ impl Input {
 }
 
 /// The error dynamics (2.4): ė for input u at the given kinematics.
-pub fn error_rate(d: f64, kin: &Kinematics, u: Input) -> Vec2 {
-    Vec2::new(
+pub fn error_rate(d: f64, kin: &Kinematics, u: Input) -> DVec2 {
+    DVec2::new(
         -u.v + u.omega * kin.e.y + kin.h.x,
         -(d + kin.e.x) * u.omega + kin.h.y,
     )
@@ -219,7 +219,7 @@ pub fn error_rate(d: f64, kin: &Kinematics, u: Input) -> Vec2 {
 impl SwitchingSet {
     /// The signed membership function g = ρ·‖ẽ‖ − 1 (∞-norm for the box,
     /// 2-norm for the disc): g ≤ 0 exactly when ẽ is in the set.
-    pub fn g(self, rho: f64, e: Vec2) -> f64 {
+    pub fn g(self, rho: f64, e: DVec2) -> f64 {
         match self {
             SwitchingSet::Box => rho * e.x.abs().max(e.y.abs()) - 1.0,
             SwitchingSet::Disc => rho * e.length() - 1.0,
@@ -247,7 +247,7 @@ impl Problem {
     }
 
     /// The initial body-frame error ẽ(0).
-    pub fn initial_error(&self) -> Vec2 {
+    pub fn initial_error(&self) -> DVec2 {
         let pose = self.robot.initial;
         Kinematics::new(&self.reference, self.robot.d, 0.0, pose.m, pose.theta).e
     }

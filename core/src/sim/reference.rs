@@ -4,7 +4,7 @@
 //! bound `v_max` of the paper's assumption (§2.1): `|ẋ_P| ≤ v_max` and
 //! `|ẏ_P| ≤ v_max` for all t, computed exactly from the parameters.
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 /// A reference trajectory for the tracked point P.
 ///
@@ -22,7 +22,7 @@ pub enum Reference {
     /// A circle: P(t) = c + r (cos(ωt + φ), sin(ωt + φ)).
     Circle {
         /// Centre c (m).
-        center: Vec2,
+        center: DVec2,
         /// Radius r (m), > 0.
         radius: f64,
         /// Angular rate ω (rad/s); its sign sets the direction.
@@ -33,15 +33,15 @@ pub enum Reference {
     /// A straight line at constant velocity: P(t) = p0 + v t.
     Line {
         /// Position at t = 0 (m).
-        start: Vec2,
+        start: DVec2,
         /// Constant velocity (m/s); zero gives a fixed target.
-        velocity: Vec2,
+        velocity: DVec2,
     },
     /// A figure-eight (lemniscate of Gerono), s = ωt + φ:
     /// P(t) = c + (a sin s, (b/2) sin 2s).
     FigureEight {
         /// Centre c (m).
-        center: Vec2,
+        center: DVec2,
         /// Half-width a (m), > 0.
         half_width: f64,
         /// Height scale b (m), > 0: the lobes reach y = c.y ± b/2.
@@ -55,9 +55,9 @@ pub enum Reference {
 
 impl Reference {
     /// Position of P at time `t`.
-    pub fn position(&self, t: f64) -> Vec2 {
+    pub fn position(&self, t: f64) -> DVec2 {
         match *self {
-            Reference::PaperCircle => Vec2::new(0.1 - 0.1 * t.cos(), 0.1 * t.sin()),
+            Reference::PaperCircle => DVec2::new(0.1 - 0.1 * t.cos(), 0.1 * t.sin()),
             Reference::Circle {
                 center,
                 radius,
@@ -65,7 +65,7 @@ impl Reference {
                 phase,
             } => {
                 let (s, c) = (rate * t + phase).sin_cos();
-                center + Vec2::new(c, s) * radius
+                center + DVec2::new(c, s) * radius
             }
             Reference::Line { start, velocity } => start + velocity * t,
             Reference::FigureEight {
@@ -76,7 +76,7 @@ impl Reference {
                 phase,
             } => {
                 let s = rate * t + phase;
-                center + Vec2::new(half_width * s.sin(), 0.5 * height * (2.0 * s).sin())
+                center + DVec2::new(half_width * s.sin(), 0.5 * height * (2.0 * s).sin())
             }
         }
     }
@@ -86,14 +86,14 @@ impl Reference {
     /// atlas under callgrind: 0.3 % more instructions than a hand-shared
     /// copy of the formulas), and the values are theirs, bit for bit.
     #[inline]
-    pub fn position_velocity(&self, t: f64) -> (Vec2, Vec2) {
+    pub fn position_velocity(&self, t: f64) -> (DVec2, DVec2) {
         (self.position(t), self.velocity(t))
     }
 
     /// Velocity (ẋ_P, ẏ_P) at time `t`, the exact derivative of [`Self::position`].
-    pub fn velocity(&self, t: f64) -> Vec2 {
+    pub fn velocity(&self, t: f64) -> DVec2 {
         match *self {
-            Reference::PaperCircle => Vec2::new(0.1 * t.sin(), 0.1 * t.cos()),
+            Reference::PaperCircle => DVec2::new(0.1 * t.sin(), 0.1 * t.cos()),
             Reference::Circle {
                 radius,
                 rate,
@@ -101,7 +101,7 @@ impl Reference {
                 ..
             } => {
                 let (s, c) = (rate * t + phase).sin_cos();
-                Vec2::new(-s, c) * (radius * rate)
+                DVec2::new(-s, c) * (radius * rate)
             }
             Reference::Line { velocity, .. } => velocity,
             Reference::FigureEight {
@@ -112,7 +112,7 @@ impl Reference {
                 ..
             } => {
                 let s = rate * t + phase;
-                Vec2::new(half_width * rate * s.cos(), height * rate * (2.0 * s).cos())
+                DVec2::new(half_width * rate * s.cos(), height * rate * (2.0 * s).cos())
             }
         }
     }
@@ -165,7 +165,7 @@ impl Reference {
 
     /// Samples the curve for drawing: `n` points over `[t0, t1]`, or over one
     /// full period when the motion is periodic and shorter than the span.
-    pub fn path(&self, t0: f64, t1: f64, n: usize) -> Vec<Vec2> {
+    pub fn path(&self, t0: f64, t1: f64, n: usize) -> Vec<DVec2> {
         let span = match self.period() {
             Some(p) => (t1 - t0).min(p),
             None => t1 - t0,
@@ -195,17 +195,17 @@ mod tests {
         vec![
             Reference::PaperCircle,
             Reference::Circle {
-                center: Vec2::new(0.3, -0.2),
+                center: DVec2::new(0.3, -0.2),
                 radius: 0.5,
                 rate: -0.7,
                 phase: 0.4,
             },
             Reference::Line {
-                start: Vec2::new(1.0, 2.0),
-                velocity: Vec2::new(0.05, -0.08),
+                start: DVec2::new(1.0, 2.0),
+                velocity: DVec2::new(0.05, -0.08),
             },
             Reference::FigureEight {
-                center: Vec2::new(0.0, 0.1),
+                center: DVec2::new(0.0, 0.1),
                 half_width: 0.6,
                 height: 0.8,
                 rate: 0.5,
@@ -281,7 +281,7 @@ mod tests {
     #[test]
     fn paper_circle_matches_general_circle() {
         let general = Reference::Circle {
-            center: Vec2::new(0.1, 0.0),
+            center: DVec2::new(0.1, 0.0),
             radius: 0.1,
             rate: -1.0,
             phase: std::f64::consts::PI,
@@ -314,7 +314,7 @@ mod tests {
         }
         assert_eq!(Reference::PaperCircle.period(), Some(std::f64::consts::TAU));
         let still = Reference::Circle {
-            center: Vec2::ZERO,
+            center: DVec2::ZERO,
             radius: 1.0,
             rate: 0.0,
             phase: 0.0,

@@ -12,7 +12,7 @@
 //! steps across a kink of the field. `saturate_with(pattern_of(u), u)` is
 //! `saturate(u)` exactly.
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use super::model::Input;
 use super::splitmix::splitmix64;
@@ -394,17 +394,17 @@ impl Disturbance {
     }
 
     /// The world-frame drift velocity of M at t (m/s).
-    pub fn drift_in_world(&self, t: f64) -> Vec2 {
+    pub fn drift_in_world(&self, t: f64) -> DVec2 {
         let s = if self.frequency == 0.0 {
             0.0
         } else {
             (std::f64::consts::TAU * self.frequency * t).sin()
         };
-        Vec2::new(self.vx + self.vx_amp * s, self.vy + self.vy_amp * s)
+        DVec2::new(self.vx + self.vx_amp * s, self.vy + self.vy_amp * s)
     }
 
     /// ∫_{t0}^{t1} of the drift velocity: the displacement of M it causes.
-    pub fn displacement_in_world(&self, t0: f64, t1: f64) -> Vec2 {
+    pub fn displacement_in_world(&self, t0: f64, t1: f64) -> DVec2 {
         let h = t1 - t0;
         let s = if self.frequency == 0.0 {
             0.0
@@ -413,7 +413,7 @@ impl Disturbance {
             let c = std::f64::consts::TAU * self.frequency;
             2.0 * (0.5 * c * (t0 + t1)).sin() * (0.5 * c * h).sin() / c
         };
-        Vec2::new(self.vx * h + self.vx_amp * s, self.vy * h + self.vy_amp * s)
+        DVec2::new(self.vx * h + self.vx_amp * s, self.vy * h + self.vy_amp * s)
     }
 }
 
@@ -563,7 +563,7 @@ mod tests {
         let (t0, t1) = (0.3, 1.9);
         let n = 20000;
         let h = (t1 - t0) / n as f64;
-        let mut acc = Vec2::ZERO;
+        let mut acc = DVec2::ZERO;
         for i in 0..n {
             // Midpoint rule.
             acc += d.drift_in_world(t0 + (i as f64 + 0.5) * h) * h;

@@ -11,8 +11,20 @@ pub const DIM: usize = 5;
 /// quadratures that follow only accumulate.
 pub const ERR_DIM: usize = 3;
 
-/// A state vector.
+/// A state vector: the components at [`X_M`], [`Y_M`], [`THETA`],
+/// [`EFFORT_L2`] and [`EFFORT_L1`].
 pub type State = [f64; DIM];
+
+/// Index of x_M, the world x of the robot's point M, in a [`State`].
+pub const X_M: usize = 0;
+/// Index of y_M, the world y of the robot's point M, in a [`State`].
+pub const Y_M: usize = 1;
+/// Index of the heading θ (unwrapped) in a [`State`].
+pub const THETA: usize = 2;
+/// Index of the quadrature ∫(v²+ω²) dt in a [`State`].
+pub const EFFORT_L2: usize = 3;
+/// Index of the quadrature ∫(|v|+|ω|) dt in a [`State`].
+pub const EFFORT_L1: usize = 4;
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;

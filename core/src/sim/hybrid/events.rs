@@ -4,7 +4,7 @@
 use super::regime::{Point, Regime, Simulator, FACE_TOL, PROBES};
 use super::{Finite, SimError, SimOptions};
 use crate::sim::model::Input;
-use crate::sim::solver::{dopri5_step, State, Step};
+use crate::sim::solver::{dopri5_step, State, Step, EFFORT_L1, EFFORT_L2, THETA, X_M, Y_M};
 
 /// Finds s in [lo, hi] with f(s) = 0, given f(lo) ≤ 0 < f(hi) (Illinois;
 /// where f(hi) = 0 exactly, it returns hi).
@@ -107,11 +107,11 @@ impl Probes {
         let at = |j: usize| {
             let (y, p) = (&self.y[j], &self.points[j]);
             Finite {
-                pose: [y[0], y[1], y[2]],
+                pose: [y[X_M], y[Y_M], y[THETA]],
                 e: p.kin.e,
                 input: p.u,
                 commanded: p.cmd,
-                efforts: [y[3], y[4]],
+                efforts: [y[EFFORT_L2], y[EFFORT_L1]],
             }
             .check(p.t)
         };
@@ -272,12 +272,12 @@ mod tests {
     use super::*;
     use crate::sim::model::Problem;
     use crate::sim::Reference;
-    use glam::DVec2 as Vec2;
+    use glam::DVec2;
 
     use super::super::fixtures::{D, RHO};
 
     /// The paper's example (box set), its robot placed for [`re_entry`].
-    fn paper_with(m: Vec2, theta: f64) -> Problem {
+    fn paper_with(m: DVec2, theta: f64) -> Problem {
         super::super::fixtures::paper_box(Reference::PaperCircle, m, theta)
     }
 
@@ -301,10 +301,10 @@ mod tests {
         let theta = 1e-3_f64;
         let (sin, cos) = theta.sin_cos();
         // ẽ = R(θ)ᵀ(P − N) = (−(1/ρ − inside), 0) at t = 0, where P = 0.
-        let e_in_body = Vec2::new(-(1.0 / RHO - inside), 0.0);
-        let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
+        let e_in_body = DVec2::new(-(1.0 / RHO - inside), 0.0);
+        let world_from_body = |v: DVec2| DVec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
         let n = -world_from_body(e_in_body);
-        let m = n - D * Vec2::new(cos, sin);
+        let m = n - D * DVec2::new(cos, sin);
         let problem = paper_with(m, theta);
         let mut sim = Simulator::new(&problem);
         let regime = Regime::Outside {

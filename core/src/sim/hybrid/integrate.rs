@@ -1,7 +1,7 @@
 //! The driver: [`Integration`] advances the state piece by piece, handles
 //! events and switching instants, and accounts each step.
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use super::accumulate::{Output, Settle};
 use super::events::{find_event, illinois, probe, refine_event, Probes, EVERY_FN};
@@ -12,7 +12,9 @@ use super::{
 };
 use crate::sim::model::{Mode, Problem};
 use crate::sim::schedule::Schedule;
-use crate::sim::solver::{dopri5_step, initial_step, next_step_size, State, Step};
+use crate::sim::solver::{
+    dopri5_step, initial_step, next_step_size, State, Step, EFFORT_L1, EFFORT_L2, THETA, X_M, Y_M,
+};
 use crate::sim::theorem::TheoremCheck;
 
 /// The mutable state of one simulation, advanced piece by piece.
@@ -464,8 +466,8 @@ impl<'a> Integration<'a> {
             .emit_until(t, true, |ts| make_sample(ts, &y, &p_end, regime));
         self.settle.observe_point(t, p_end.kin.e.length());
         let m = &mut self.metrics;
-        m.effort_l2 = y[3];
-        m.effort_l1 = y[4];
+        m.effort_l2 = y[EFFORT_L2];
+        m.effort_l1 = y[EFFORT_L1];
         m.settling_time = self.settle.result();
         let total: f64 = m.time_in_mode.iter().sum();
         m.active_fraction = if total > 0.0 {
@@ -493,8 +495,8 @@ impl<'a> Integration<'a> {
 pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sample {
     Sample {
         t,
-        m: Vec2::new(y[0], y[1]),
-        theta: y[2],
+        m: DVec2::new(y[X_M], y[Y_M]),
+        theta: y[THETA],
         n: p.kin.n,
         p: p.kin.p,
         e: p.kin.e,
@@ -683,14 +685,14 @@ mod corner_tests {
 
     /// The paper's gains and schedule on the box, tracking `reference`.
     fn box_problem(reference: Reference) -> Problem {
-        super::super::fixtures::paper_box(reference, Vec2::new(-0.1, 0.0), 0.0)
+        super::super::fixtures::paper_box(reference, DVec2::new(-0.1, 0.0), 0.0)
     }
 
     /// A line at 1 mm/s along x.
     fn slow_line() -> Reference {
         Reference::Line {
-            start: Vec2::ZERO,
-            velocity: Vec2::new(1e-3, 0.0),
+            start: DVec2::ZERO,
+            velocity: DVec2::new(1e-3, 0.0),
         }
     }
 
@@ -712,11 +714,11 @@ mod corner_tests {
         let t0 = 0.08;
         let p_dot = problem.reference.velocity(t0);
         let theta = p_dot.y.atan2(p_dot.x) - tilt;
-        let e_in_body = Vec2::new(-(1.0 + 1e-12) / RHO, (1.0 - 5e-10) / RHO);
+        let e_in_body = DVec2::new(-(1.0 + 1e-12) / RHO, (1.0 - 5e-10) / RHO);
         let (sin, cos) = theta.sin_cos();
-        let world_from_body = |v: Vec2| Vec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
+        let world_from_body = |v: DVec2| DVec2::new(cos * v.x - sin * v.y, sin * v.x + cos * v.y);
         let n = problem.reference.position(t0) - world_from_body(e_in_body);
-        let m = n - D * Vec2::new(cos, sin);
+        let m = n - D * DVec2::new(cos, sin);
         (run.t, run.y, run.h) = (t0, [m.x, m.y, theta, 0.0, 0.0], 1e-6);
         run.regime = Regime::Outside {
             k: 0,
@@ -821,7 +823,7 @@ mod limit_tests {
     /// and those limits.
     fn limited(
         saturation: Saturation,
-        m: Vec2,
+        m: DVec2,
         theta: f64,
         fraction: (f64, f64),
     ) -> (Problem, Actuators) {
@@ -850,9 +852,9 @@ mod limit_tests {
     #[test]
     fn every_limit_past_at_a_step_start_flips_there() {
         // The error (0.03, −0.04) and (−0.02, 0.06) in the body frame.
-        let clip = (Saturation::Clip, Vec2::new(-0.23, 0.04), 0.0);
+        let clip = (Saturation::Clip, DVec2::new(-0.23, 0.04), 0.0);
         let theta: f64 = 4.16;
-        let m = Vec2::new(0.02, -0.06) - D * Vec2::new(theta.cos(), theta.sin());
+        let m = DVec2::new(0.02, -0.06) - D * DVec2::new(theta.cos(), theta.sin());
         let scale = (Saturation::Scale, m, theta);
         for (saturation, m, theta) in [clip, scale] {
             let (problem, actuators) = limited(saturation, m, theta, (0.5, 0.3));

@@ -23,7 +23,7 @@ pub(crate) mod events;
 mod integrate;
 mod regime;
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use super::model::{Input, Mode, Problem};
 use super::short::Short;
@@ -77,15 +77,15 @@ pub struct Sample {
     /// Time (s), exactly i·dt.
     pub t: f64,
     /// Axle centre M.
-    pub m: Vec2,
+    pub m: DVec2,
     /// Heading θ, unwrapped.
     pub theta: f64,
     /// Tracked point N.
-    pub n: Vec2,
+    pub n: DVec2,
     /// Reference point P.
-    pub p: Vec2,
+    pub p: DVec2,
     /// Body-frame error (ẽx, ẽy).
-    pub e: Vec2,
+    pub e: DVec2,
     /// The input (v, ω) the robot executes at t (right limit).
     pub input: Input,
     /// What the law commanded at t, before saturation and actuator gains
@@ -107,7 +107,7 @@ pub struct Transition {
     /// Mode after.
     pub to: Mode,
     /// The body-frame error at the instant.
-    pub e: Vec2,
+    pub e: DVec2,
 }
 
 impl Transition {
@@ -288,7 +288,7 @@ pub(crate) struct Finite {
     /// M and θ.
     pub(crate) pose: [f64; 3],
     /// ẽ.
-    pub(crate) e: Vec2,
+    pub(crate) e: DVec2,
     /// The executed input.
     pub(crate) input: Input,
     /// The commanded input.
@@ -415,7 +415,7 @@ pub fn simulate_into(
 /// Problems shared by the unit tests of the event loop.
 #[cfg(test)]
 mod fixtures {
-    use glam::DVec2 as Vec2;
+    use glam::DVec2;
 
     use crate::sim::model::{Controller, ControllerKind, Pose, Problem, Robot, SwitchingSet};
     use crate::sim::{Reference, Schedule};
@@ -427,7 +427,7 @@ mod fixtures {
 
     /// The paper's d, ρ, gains and schedule on the box, tracking
     /// `reference` from the pose (m, θ).
-    pub(super) fn paper_box(reference: Reference, m: Vec2, theta: f64) -> Problem {
+    pub(super) fn paper_box(reference: Reference, m: DVec2, theta: f64) -> Problem {
         Problem {
             robot: Robot {
                 d: D,

@@ -2,13 +2,13 @@
 //! error can slide on, and the [`Simulator`] that evaluates laws, fields and
 //! event functions.
 
-use glam::DVec2 as Vec2;
+use glam::DVec2;
 
 use crate::sim::model::{
     error_rate, ControllerKind, Input, Kinematics, Mode, Problem, SwitchingSet,
 };
 use crate::sim::robot::{Actuators, Disturbance, SatPattern, SAT_EVENT_FNS};
-use crate::sim::solver::State;
+use crate::sim::solver::{State, EFFORT_L1, EFFORT_L2, THETA, X_M, Y_M};
 
 /// A smooth piece of ∂Ωρ that the error can slide on.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -23,7 +23,7 @@ pub(super) enum Face {
 
 impl Face {
     /// The rate of ẽ along the face's outward unit normal at ẽ = `e`.
-    pub(super) fn normal_rate(self, e: Vec2, e_dot: Vec2) -> f64 {
+    pub(super) fn normal_rate(self, e: DVec2, e_dot: DVec2) -> f64 {
         match self {
             Face::Side { y_axis, sign } => sign * if y_axis { e_dot.y } else { e_dot.x },
             Face::Circle => e.normalize_or_zero().dot(e_dot),
@@ -32,7 +32,7 @@ impl Face {
 
     /// The event function of leaving the face past a corner of the box,
     /// ρ|other coordinate| − 1 (the circle has no corners: always −1).
-    pub(super) fn corner(self, rho: f64, e: Vec2) -> f64 {
+    pub(super) fn corner(self, rho: f64, e: DVec2) -> f64 {
         match self {
             Face::Side { y_axis: true, .. } => rho * e.x.abs() - 1.0,
             Face::Side { y_axis: false, .. } => rho * e.y.abs() - 1.0,
@@ -260,7 +260,7 @@ impl<'a> Simulator<'a> {
 
     /// The error rate ė of (2.4) for executed input u, with the disturbance
     /// (unknown to the controller) added.
-    pub(super) fn rate(&self, t: f64, kin: &Kinematics, u: Input) -> Vec2 {
+    pub(super) fn rate(&self, t: f64, kin: &Kinematics, u: Input) -> DVec2 {
         match self.disturbance {
             None => error_rate(self.d, kin, u),
             Some(w) => {
@@ -270,7 +270,7 @@ impl<'a> Simulator<'a> {
                 };
                 let drift = w.drift_in_world(t);
                 let (cos, sin) = (kin.heading.x, kin.heading.y);
-                let drift_in_body = Vec2::new(
+                let drift_in_body = DVec2::new(
                     cos * drift.x + sin * drift.y,
                     -sin * drift.x + cos * drift.y,
                 );
@@ -284,8 +284,8 @@ impl<'a> Simulator<'a> {
             &self.problem.reference,
             self.d,
             t,
-            Vec2::new(y[0], y[1]),
-            y[2],
+            DVec2::new(y[X_M], y[Y_M]),
+            y[THETA],
         )
     }
 
@@ -370,14 +370,14 @@ impl<'a> Simulator<'a> {
         ];
         if let Some(w) = self.disturbance {
             let drift = w.drift_in_world(t);
-            f[0] += drift.x;
-            f[1] += drift.y;
-            f[2] += w.omega;
+            f[X_M] += drift.x;
+            f[Y_M] += drift.y;
+            f[THETA] += w.omega;
         }
         f
     }
 
-    pub(super) fn g(&self, e: Vec2) -> f64 {
+    pub(super) fn g(&self, e: DVec2) -> f64 {
         self.set.g(self.rho, e)
     }
 
@@ -595,19 +595,19 @@ impl<'a> Simulator<'a> {
         while self.rho * half_side > 1.0 {
             half_side = f64::from_bits(half_side.to_bits() - 1);
         }
-        let (sin, cos) = y[2].sin_cos();
+        let (sin, cos) = y[THETA].sin_cos();
         // Shifting M by δ (world) shifts N by δ and so ẽ by −δ in the body
         // frame: along i_M it lowers ẽx by δ, along j_M ẽy.
-        let (i_m, j_m) = (Vec2::new(cos, sin), Vec2::new(-sin, cos));
-        let m = Vec2::new(y[0], y[1]);
-        let moved = |shift_in_body: Vec2| m + shift_in_body.x * i_m + shift_in_body.y * j_m;
+        let (i_m, j_m) = (DVec2::new(cos, sin), DVec2::new(-sin, cos));
+        let m = DVec2::new(y[X_M], y[Y_M]);
+        let moved = |shift_in_body: DVec2| m + shift_in_body.x * i_m + shift_in_body.y * j_m;
         let e_in_body = self.kinematics(t, y).e;
         let shift_in_body = match face {
-            Face::Side { y_axis: true, sign } => Vec2::new(0.0, e_in_body.y - sign * half_side),
+            Face::Side { y_axis: true, sign } => DVec2::new(0.0, e_in_body.y - sign * half_side),
             Face::Side {
                 y_axis: false,
                 sign,
-            } => Vec2::new(e_in_body.x - sign * half_side, 0.0),
+            } => DVec2::new(e_in_body.x - sign * half_side, 0.0),
             Face::Circle => {
                 let len = e_in_body.length();
                 if len == 0.0 {
@@ -617,11 +617,11 @@ impl<'a> Simulator<'a> {
                 // little inside until ρ|ẽ| ≤ 1 holds for the recomputed ẽ
                 // (in practice at most one retry, 4 ulps further in).
                 let mut radius = half_side;
-                let mut shift = Vec2::ZERO;
+                let mut shift = DVec2::ZERO;
                 for _ in 0..8 {
                     shift = e_in_body * (1.0 - radius / len);
                     let m_trial = moved(shift);
-                    let trial = [m_trial.x, m_trial.y, y[2], y[3], y[4]];
+                    let trial = [m_trial.x, m_trial.y, y[THETA], y[EFFORT_L2], y[EFFORT_L1]];
                     if self.g(self.kinematics(t, &trial).e) <= 0.0 {
                         break;
                     }
@@ -631,7 +631,7 @@ impl<'a> Simulator<'a> {
             }
         };
         let m_on_face = moved(shift_in_body);
-        y[0] = m_on_face.x;
-        y[1] = m_on_face.y;
+        y[X_M] = m_on_face.x;
+        y[Y_M] = m_on_face.y;
     }
 }
