@@ -13,6 +13,15 @@
 //! - [`atlas`]: parameter sweeps on every core, Theorem 1's boundary (sim, scenario, output);
 //! - [`montecarlo`]: runs over the measurement noise, percentile bands of |ẽ| (sim).
 
+// The core's lints on top of the workspace's (Cargo.toml): cargo lets a crate
+// take the workspace's table or write its own, not extend it.
+// A library that a user's input or the OS can make fail returns an error: no
+// unwrap/expect outside tests (clippy.toml allows them in tests).
+#![warn(clippy::unwrap_used, clippy::expect_used)]
+// The core writes no terminal: its callers (CLI, app, Python) decide what the
+// user sees, and stdout may be the CSV being written.
+#![warn(clippy::print_stdout, clippy::print_stderr)]
+
 pub mod atlas;
 pub mod jobs;
 pub mod montecarlo;

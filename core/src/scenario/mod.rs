@@ -165,7 +165,6 @@ pub enum ScenarioError {
         /// The rule it breaks.
         rule: String,
     },
-    /// A `--set` argument is not of the form KEY=VALUE or names an unknown key.
     /// No shipped scenario has that name.
     #[error("no shipped scenario is called `{name}`; shipped: {known}")]
     UnknownShipped {
@@ -174,6 +173,7 @@ pub enum ScenarioError {
         /// The shipped names, comma-separated.
         known: String,
     },
+    /// A `--set` argument is not of the form KEY=VALUE or names an unknown key.
     #[error("--set {arg}: {reason}")]
     BadSet {
         /// The argument as given.
