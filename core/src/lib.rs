@@ -21,6 +21,8 @@
 // The core writes no terminal: its callers (CLI, app, Python) decide what the
 // user sees, and stdout may be the CSV being written.
 #![warn(clippy::print_stdout, clippy::print_stderr)]
+// An exception to a lint says why the lint is wrong there.
+#![warn(clippy::allow_attributes_without_reason)]
 
 pub mod atlas;
 pub mod jobs;

@@ -214,7 +214,10 @@ pub(super) fn find_event(
 /// from the step start, so that the state handed to the next regime is the
 /// integrator's own state at the crossing (not the interpolant's). Returns
 /// the refined time and the step that ends there.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "each is an input of the Newton iteration; a struct for its two callers would only rename them"
+)]
 pub(super) fn refine_event(
     sim: &mut Simulator<'_>,
     step: &Step,
