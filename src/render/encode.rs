@@ -112,12 +112,19 @@ impl FrameSink for ApngWriter {
     }
 }
 
-/// GIF writer (256-colour palette per frame, NeuQuant quantisation).
+fn gif_err(e: impl std::fmt::Display) -> RenderError {
+    RenderError::Gif(e.to_string())
+}
+
+/// GIF writer: each frame is quantised exactly as a full-frame GIF would be
+/// (its own colours when it has at most 256, else NeuQuant to 256), but only
+/// the rectangle whose decoded pixels changed since the previous frame is
+/// stored, unchanged pixels inside it transparent over the kept previous
+/// frame. Frames whose changed colours are all in the first frame's colours
+/// use that one global palette; the others carry a local one. The decoded
+/// animation is pixel for pixel that of full frames, several times smaller.
 pub struct GifWriter {
-    encoder: gif::Encoder<BufWriter<File>>,
-    delay_cs: u16,
-    width: u16,
-    height: u16,
+    inner: GifDeltaEncoder<BufWriter<File>>,
 }
 
 impl GifWriter {
@@ -128,41 +135,252 @@ impl GifWriter {
         height: u32,
         fps: u16,
     ) -> Result<Self, RenderError> {
-        let (w, h) = (
-            u16::try_from(width).map_err(|_| RenderError::Gif("width > 65535".into()))?,
-            u16::try_from(height).map_err(|_| RenderError::Gif("height > 65535".into()))?,
-        );
         let file = BufWriter::new(File::create(path)?);
-        let mut encoder =
-            gif::Encoder::new(file, w, h, &[]).map_err(|e| RenderError::Gif(e.to_string()))?;
-        encoder
-            .set_repeat(gif::Repeat::Infinite)
-            .map_err(|e| RenderError::Gif(e.to_string()))?;
         Ok(GifWriter {
-            encoder,
-            delay_cs: (100 / fps.max(1)).max(2),
-            width: w,
-            height: h,
+            inner: GifDeltaEncoder::new(file, width, height, fps)?,
         })
     }
 }
 
 impl FrameSink for GifWriter {
     fn push(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
-        let mut pixels = image.pixels.clone();
-        let mut frame = gif::Frame::from_rgba_speed(self.width, self.height, &mut pixels, 10);
-        frame.delay = self.delay_cs;
-        self.encoder
-            .write_frame(&frame)
-            .map_err(|e| RenderError::Gif(e.to_string()))
+        self.inner.push(image)
     }
 
     fn finish(self: Box<Self>) -> Result<(), RenderError> {
-        self.encoder
-            .into_inner()
-            .map_err(|e| RenderError::Gif(e.to_string()))?
-            .flush()?;
+        self.inner.finish()?.flush()?;
         Ok(())
+    }
+}
+
+/// The GIF encoder behind [`GifWriter`], on any [`Write`] (a file, or a
+/// buffer in tests). The stream's header (and its global palette, the first
+/// frame's colours) is written with the first frame.
+pub struct GifDeltaEncoder<W: Write> {
+    /// The output until the first frame opens the encoder.
+    out: Option<W>,
+    encoder: Option<gif::Encoder<W>>,
+    width: u16,
+    height: u16,
+    delay_cs: u16,
+    /// The decoded picture after the frames written so far (RGBA).
+    canvas: Vec<u8>,
+    /// The global palette's colours (index = position) and its transparent
+    /// index, when the first frame had at most 255 colours.
+    global: Option<(std::collections::HashMap<[u8; 3], u8>, u8)>,
+}
+
+impl<W: Write> GifDeltaEncoder<W> {
+    /// An encoder of `width × height` frames at `fps` into `out`, looping forever.
+    pub fn new(out: W, width: u32, height: u32, fps: u16) -> Result<Self, RenderError> {
+        let (w, h) = (
+            u16::try_from(width).map_err(|_| RenderError::Gif("width > 65535".into()))?,
+            u16::try_from(height).map_err(|_| RenderError::Gif("height > 65535".into()))?,
+        );
+        Ok(GifDeltaEncoder {
+            out: Some(out),
+            encoder: None,
+            width: w,
+            height: h,
+            delay_cs: (100 / fps.max(1)).max(2),
+            canvas: Vec::new(),
+            global: None,
+        })
+    }
+
+    /// Adds one frame of `width × height`.
+    pub fn push(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
+        let (w, h) = (usize::from(self.width), usize::from(self.height));
+        if image.pixels.len() != w * h * 4 {
+            return Err(RenderError::Gif(format!(
+                "frame of {}×{} in a {w}×{h} GIF",
+                image.width, image.height
+            )));
+        }
+        // The frame as a full-frame GIF stores it: palette and indices.
+        let mut pixels = image.pixels.clone();
+        let full = gif::Frame::from_rgba_speed(self.width, self.height, &mut pixels, 10);
+        let palette = full.palette.clone().unwrap_or_default();
+        let colour = |i: u8| -> [u8; 3] {
+            let k = usize::from(i) * 3;
+            match palette.get(k..k + 3) {
+                Some(c) => [c[0], c[1], c[2]],
+                None => [0, 0, 0],
+            }
+        };
+        let first = self.encoder.is_none();
+        if first {
+            self.canvas = vec![0; w * h * 4];
+        }
+        // The decoded picture after this frame, and the changed rectangle.
+        let mut next = self.canvas.clone();
+        let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+        for (p, &i) in full.buffer.iter().enumerate() {
+            if full.transparent == Some(i) {
+                continue; // shows the previous frame (kept)
+            }
+            let c = colour(i);
+            let px = &mut next[p * 4..p * 4 + 4];
+            if first || px[..3] != c || px[3] != 255 {
+                px.copy_from_slice(&[c[0], c[1], c[2], 255]);
+                let (x, y) = (p % w, p / w);
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+            }
+        }
+        if first {
+            self.open(&next)?;
+        }
+        let frame = if x1 <= x0 {
+            // Nothing changed: one transparent pixel keeps the frame's time.
+            self.sub_frame(&next, (0, 0, 1, 1), Some(&[]))
+        } else {
+            self.sub_frame(&next, (x0, y0, x1, y1), None)
+        };
+        let frame = match frame {
+            Some(f) => f,
+            // Too many colours for a rectangle with transparency: the full
+            // frame exactly as quantised, over the kept previous one.
+            None => gif::Frame {
+                delay: self.delay_cs,
+                dispose: gif::DisposalMethod::Keep,
+                ..full
+            },
+        };
+        let encoder = self
+            .encoder
+            .as_mut()
+            .ok_or_else(|| RenderError::Gif("encoder not open".into()))?;
+        encoder.write_frame(&frame).map_err(gif_err)?;
+        self.canvas = next;
+        Ok(())
+    }
+
+    /// Writes the header, with the first frame's colours as the global
+    /// palette (plus a transparent entry) when they are at most 255.
+    fn open(&mut self, first: &[u8]) -> Result<(), RenderError> {
+        let mut colours: Vec<[u8; 3]> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        for px in first.chunks_exact(4) {
+            let c = [px[0], px[1], px[2]];
+            if seen.insert(c) {
+                colours.push(c);
+                if colours.len() > 255 {
+                    break;
+                }
+            }
+        }
+        let mut global_palette = Vec::new();
+        if colours.len() <= 255 {
+            colours.sort_unstable();
+            let map = colours
+                .iter()
+                .enumerate()
+                .map(|(i, &c)| (c, i as u8))
+                .collect();
+            global_palette = colours.iter().flatten().copied().collect();
+            global_palette.extend([0, 0, 0]); // the transparent entry
+            self.global = Some((map, colours.len() as u8));
+        }
+        let out = self
+            .out
+            .take()
+            .ok_or_else(|| RenderError::Gif("encoder already open".into()))?;
+        let mut encoder =
+            gif::Encoder::new(out, self.width, self.height, &global_palette).map_err(gif_err)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        self.encoder = Some(encoder);
+        Ok(())
+    }
+
+    /// The frame storing rectangle `(x0, y0, x1, y1)` of `next`: pixels that
+    /// differ from the canvas in their colour, the others transparent; `None`
+    /// when the changed colours and a transparent entry exceed 256. With
+    /// `Some(&[])` as `only`, every pixel is transparent.
+    fn sub_frame(
+        &self,
+        next: &[u8],
+        (x0, y0, x1, y1): (usize, usize, usize, usize),
+        only: Option<&[u8]>,
+    ) -> Option<gif::Frame<'static>> {
+        let w = usize::from(self.width);
+        // Changed pixels' colours; unchanged ones `None` (transparent).
+        let mut cells: Vec<Option<[u8; 3]>> = Vec::with_capacity((x1 - x0) * (y1 - y0));
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let p = (y * w + x) * 4;
+                let (new, old) = (&next[p..p + 4], &self.canvas[p..p + 4]);
+                cells.push(if only.is_some() || new == old {
+                    None
+                } else {
+                    Some([new[0], new[1], new[2]])
+                });
+            }
+        }
+        // The global palette when it holds every changed colour.
+        let in_global = self
+            .global
+            .as_ref()
+            .filter(|(map, _)| cells.iter().flatten().all(|c| map.contains_key(c)));
+        let (buffer, palette, transparent) = match in_global {
+            Some((map, clear)) => {
+                let buffer = cells
+                    .iter()
+                    .map(|c| c.map_or(*clear, |c| map[&c]))
+                    .collect::<Vec<u8>>();
+                (buffer, None, *clear)
+            }
+            None => {
+                let mut colours: Vec<[u8; 3]> = cells.iter().flatten().copied().collect();
+                colours.sort_unstable();
+                colours.dedup();
+                if colours.len() > 255 {
+                    return None;
+                }
+                let clear = colours.len() as u8;
+                let buffer = cells
+                    .iter()
+                    .map(|c| {
+                        c.map_or(clear, |c| {
+                            colours.binary_search(&c).map_or(clear, |i| i as u8)
+                        })
+                    })
+                    .collect::<Vec<u8>>();
+                let mut palette: Vec<u8> = colours.iter().flatten().copied().collect();
+                palette.extend([0, 0, 0]);
+                (buffer, Some(palette), clear)
+            }
+        };
+        Some(gif::Frame {
+            left: x0 as u16,
+            top: y0 as u16,
+            width: (x1 - x0) as u16,
+            height: (y1 - y0) as u16,
+            buffer: std::borrow::Cow::Owned(buffer),
+            palette,
+            transparent: Some(transparent),
+            delay: self.delay_cs,
+            dispose: gif::DisposalMethod::Keep,
+            ..gif::Frame::default()
+        })
+    }
+
+    /// Finishes the stream (a stream with no frame gets its header) and
+    /// returns the output.
+    pub fn finish(mut self) -> Result<W, RenderError> {
+        if self.encoder.is_none() {
+            let out = self
+                .out
+                .take()
+                .ok_or_else(|| RenderError::Gif("encoder lost".into()))?;
+            let mut encoder =
+                gif::Encoder::new(out, self.width, self.height, &[]).map_err(gif_err)?;
+            encoder.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+            self.encoder = Some(encoder);
+        }
+        match self.encoder.take() {
+            Some(e) => e.into_inner().map_err(gif_err),
+            None => Err(RenderError::Gif("encoder lost".into())),
+        }
     }
 }
 
@@ -283,5 +501,140 @@ impl ParallelFrameWriter {
             }
         }
         result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The GIF as it was written before frame deltas: every frame whole,
+    /// quantised by `from_rgba_speed`, no global palette.
+    fn full_frame_gif(frames: &[RgbaImage], fps: u16) -> Vec<u8> {
+        let (w, h) = (frames[0].width as u16, frames[0].height as u16);
+        let mut encoder = gif::Encoder::new(Vec::new(), w, h, &[]).expect("encoder");
+        encoder.set_repeat(gif::Repeat::Infinite).expect("repeat");
+        for image in frames {
+            let mut pixels = image.pixels.clone();
+            let mut frame = gif::Frame::from_rgba_speed(w, h, &mut pixels, 10);
+            frame.delay = (100 / fps.max(1)).max(2);
+            encoder.write_frame(&frame).expect("frame");
+        }
+        encoder.into_inner().expect("finish")
+    }
+
+    fn delta_gif(frames: &[RgbaImage], fps: u16) -> Vec<u8> {
+        let mut encoder =
+            GifDeltaEncoder::new(Vec::new(), frames[0].width, frames[0].height, fps).expect("new");
+        for image in frames {
+            encoder.push(image).expect("push");
+        }
+        encoder.finish().expect("finish")
+    }
+
+    /// Decodes `bytes` into the picture shown at each frame (RGBA, every
+    /// frame's disposal is "keep") and each frame's delay.
+    fn composites(bytes: &[u8]) -> (Vec<Vec<u8>>, Vec<u16>) {
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut decoder = options.read_info(bytes).expect("header");
+        let (w, h) = (decoder.width() as usize, decoder.height() as usize);
+        let mut canvas = vec![0u8; w * h * 4];
+        let (mut shown, mut delays) = (Vec::new(), Vec::new());
+        while let Some(frame) = decoder.read_next_frame().expect("frame") {
+            assert_eq!(frame.dispose, gif::DisposalMethod::Keep);
+            let (fw, fh) = (frame.width as usize, frame.height as usize);
+            for y in 0..fh {
+                for x in 0..fw {
+                    let s = (y * fw + x) * 4;
+                    let px = &frame.buffer[s..s + 4];
+                    if px[3] != 0 {
+                        let d = ((frame.top as usize + y) * w + frame.left as usize + x) * 4;
+                        canvas[d..d + 4].copy_from_slice(px);
+                    }
+                }
+            }
+            shown.push(canvas.clone());
+            delays.push(frame.delay);
+        }
+        (shown, delays)
+    }
+
+    /// A moving square over a background, `colours` distinct background
+    /// shades (more than 256 force NeuQuant), still frames included.
+    fn sequence(colours: u32, n: u32) -> Vec<RgbaImage> {
+        let (w, h) = (64u32, 40u32);
+        (0..n)
+            .map(|k| {
+                // Frame 4 repeats frame 3's square (only its colour changes).
+                let x0 = 5 + 3 * k.min(3);
+                let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+                for y in 0..h {
+                    for x in 0..w {
+                        let shade = (x * h + y) % colours;
+                        let rgba = if (x0..x0 + 8).contains(&x) && (10..20).contains(&y) {
+                            [200, 30, 40 + (k as u8) * 5, 255]
+                        } else {
+                            [
+                                (shade % 256) as u8,
+                                ((shade / 256) * 40 % 256) as u8,
+                                90,
+                                255,
+                            ]
+                        };
+                        pixels.extend(rgba);
+                    }
+                }
+                RgbaImage {
+                    width: w,
+                    height: h,
+                    pixels,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn delta_gif_decodes_to_the_full_frame_gif_and_to_the_frames_when_exact() {
+        let frames = sequence(12, 8);
+        let (old, old_delays) = composites(&full_frame_gif(&frames, 25));
+        let bytes = delta_gif(&frames, 25);
+        let (new, new_delays) = composites(&bytes);
+        assert_eq!(new.len(), frames.len());
+        assert_eq!(new_delays, old_delays);
+        for (k, frame) in frames.iter().enumerate() {
+            assert_eq!(new[k], old[k], "frame {k} differs from the full-frame GIF");
+            assert_eq!(
+                new[k], frame.pixels,
+                "frame {k} differs from the rendered one"
+            );
+        }
+        assert!(bytes.len() * 2 < full_frame_gif(&frames, 25).len());
+    }
+
+    #[test]
+    fn delta_gif_of_many_colour_frames_decodes_to_the_quantised_full_frames() {
+        // 4000 shades: every frame goes through NeuQuant, as before.
+        let frames = sequence(4000, 6);
+        let (old, _) = composites(&full_frame_gif(&frames, 10));
+        let (new, _) = composites(&delta_gif(&frames, 10));
+        assert_eq!(new.len(), old.len());
+        for k in 0..old.len() {
+            assert_eq!(new[k], old[k], "frame {k} differs from the full-frame GIF");
+        }
+    }
+
+    #[test]
+    fn delta_gif_keeps_transparent_pixels_and_still_frames() {
+        let mut frames = sequence(5, 5);
+        for (k, f) in frames.iter_mut().enumerate() {
+            for p in (k * 7..k * 7 + 30).map(|p| p * 4) {
+                f.pixels[p..p + 4].copy_from_slice(&[9, 9, 9, 0]);
+            }
+        }
+        frames.push(frames[4].clone());
+        let (old, _) = composites(&full_frame_gif(&frames, 25));
+        let (new, _) = composites(&delta_gif(&frames, 25));
+        assert_eq!(new, old);
     }
 }
