@@ -366,19 +366,7 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
                 written?;
             }
             _ => {
-                let sink: Box<dyn FrameSink> = match kind {
-                    OutputKind::Gif => {
-                        Box::new(GifWriter::create(tmp.path(), w, h, fps.round() as u16)?)
-                    }
-                    OutputKind::Apng => Box::new(ApngWriter::create(
-                        tmp.path(),
-                        w,
-                        h,
-                        times.len() as u32,
-                        fps.round() as u16,
-                    )?),
-                    _ => Box::new(FfmpegSink::spawn(tmp.path(), w, h, fps)?),
-                };
+                let sink = sequence_sink(&kind, tmp.path(), [w, h], times.len(), fps)?;
                 let mut writer = SequenceWriter::spawn(sink, 4);
                 let rendered = frames.each_image(&times, |image| {
                     writer.push(image)?;
@@ -625,11 +613,39 @@ impl SceneFrames {
     }
 }
 
+/// The encoder of an animation of `frames` frames of `size` at `fps` into
+/// `path`: GIF, APNG, or (any other kind) MP4 through ffmpeg. Shared by
+/// `render` and the app's recording.
+pub fn sequence_sink(
+    kind: &OutputKind,
+    path: &Path,
+    [w, h]: [u32; 2],
+    frames: usize,
+    fps: f64,
+) -> Result<Box<dyn FrameSink>, HeadlessError> {
+    Ok(match kind {
+        OutputKind::Gif => Box::new(GifWriter::create(path, w, h, fps.round() as u16)?),
+        OutputKind::Apng => Box::new(ApngWriter::create(
+            path,
+            w,
+            h,
+            frames as u32,
+            fps.round() as u16,
+        )?),
+        _ => Box::new(FfmpegSink::spawn(path, w, h, fps)?),
+    })
+}
+
+/// Whether `ffmpeg` runs from the PATH (what writing `.mp4` needs).
+pub fn ffmpeg_available() -> bool {
+    check_ffmpeg().is_ok()
+}
+
 /// The temporary path a render writes first: beside `out` (`.NAME.tmp-PID`,
 /// keeping the extension last, since ffmpeg picks the container from it),
 /// or, for a frame folder that exists already, inside it
 /// (`.frames.tmp-PID`), on its file system whatever links lead there.
-fn temp_path(out: &Path, directory: bool) -> PathBuf {
+pub fn temp_path(out: &Path, directory: bool) -> PathBuf {
     let pid = std::process::id();
     if directory && out.is_dir() {
         return out.join(format!(".frames.tmp-{pid}"));

@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use super::scene::frame_state;
 use super::App;
-use crate::render::encode::{ApngWriter, FrameSink, GifWriter, SequenceWriter};
+use crate::headless::{self, OutputKind};
+use crate::render::encode::SequenceWriter;
 use crate::ui::capture::{read_texture_rgba, ColorTarget};
 use crate::ui::model::Model;
 use crate::ui::UiError;
@@ -21,7 +22,43 @@ pub(super) struct Recording {
     pub(super) tmp: PathBuf,
 }
 
-/// Opens the animation file for a recording of the model's run at `fps`.
+/// What a recording writes: its frame times, the kind of file (`.gif`,
+/// `.apng`, `.png` as APNG, or `.mp4` through ffmpeg when it is on the PATH)
+/// and its temporary name, all as `intertrack render` decides them.
+fn plan(t_end: f64, path: &Path, fps: f64) -> Result<(Vec<f64>, OutputKind, PathBuf), String> {
+    let times = headless::frame_times(
+        headless::FrameTimes::Range {
+            from: 0.0,
+            to: t_end,
+            fps,
+        },
+        t_end,
+    )
+    .map_err(|e| e.to_string())?;
+    if path.file_name().is_none() {
+        return Err(format!("{}: not a file name", path.display()));
+    }
+    let kind = match OutputKind::of(path) {
+        Ok(OutputKind::Png) => OutputKind::Apng,
+        Ok(OutputKind::Directory) | Err(_) => {
+            return Err(format!(
+                "{}: use a .gif, .apng or .mp4 file",
+                path.display()
+            ))
+        }
+        Ok(kind) => kind,
+    };
+    if kind == OutputKind::Mp4 && !headless::ffmpeg_available() {
+        return Err(format!(
+            "{}: writing .mp4 needs ffmpeg on the PATH; use .gif or .apng",
+            path.display()
+        ));
+    }
+    Ok((times, kind, headless::temp_path(path, false)))
+}
+
+/// Opens the animation file for a recording of the model's run at `fps`
+/// (see [`plan`]).
 pub(super) fn start_recording(
     device: &wgpu::Device,
     format: wgpu::TextureFormat,
@@ -30,28 +67,10 @@ pub(super) fn start_recording(
     fps: u32,
     size: [u32; 2],
 ) -> Result<Recording, String> {
-    let fps = fps.clamp(1, 100);
-    let t_end = model.scenario.options.t_end;
-    let n = (t_end * f64::from(fps) + 1e-9).floor() as usize + 1;
-    let times: Vec<f64> = (0..n).map(|i| i as f64 / f64::from(fps)).collect();
-    let ext = path
-        .extension()
-        .map(|e| e.to_string_lossy().to_ascii_lowercase());
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| format!("{}: not a file name", path.display()))?;
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let sink: Box<dyn FrameSink> = match ext.as_deref() {
-        Some("gif") => Box::new(
-            GifWriter::create(&tmp, size[0], size[1], fps as u16).map_err(|e| e.to_string())?,
-        ),
-        Some("apng") | Some("png") => Box::new(
-            ApngWriter::create(&tmp, size[0], size[1], n as u32, fps as u16)
-                .map_err(|e| e.to_string())?,
-        ),
-        _ => return Err(format!("{}: use a .gif or .apng file", path.display())),
-    };
+    let fps = f64::from(fps.clamp(1, 100));
+    let (times, kind, tmp) = plan(model.scenario.options.t_end, path, fps)?;
+    let sink =
+        headless::sequence_sink(&kind, &tmp, size, times.len(), fps).map_err(|e| e.to_string())?;
     let target = ColorTarget::new(device, format, size, false).map_err(|e| e.to_string())?;
     Ok(Recording {
         writer: SequenceWriter::spawn(sink, 4),
@@ -142,6 +161,44 @@ impl App {
                 rec.next,
                 rec.times.len()
             );
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_recording_plans_its_frames_and_file_as_render_does() {
+        let (times, kind, tmp) = plan(20.0, Path::new("/tmp/run.gif"), 25.0).expect("gif");
+        assert_eq!(times.len(), 501);
+        assert_eq!(times[1], 0.04);
+        assert_eq!(times[500], 20.0);
+        assert_eq!(kind, OutputKind::Gif);
+        // render's temporary name: beside the file, the extension kept last.
+        let pid = std::process::id();
+        assert_eq!(tmp, PathBuf::from(format!("/tmp/.run.gif.tmp-{pid}.gif")));
+        assert_eq!(
+            plan(2.0, Path::new("a.png"), 10.0).expect("png").1,
+            OutputKind::Apng
+        );
+        assert_eq!(
+            plan(2.0, Path::new("a.APNG"), 10.0).expect("apng").1,
+            OutputKind::Apng
+        );
+        assert!(plan(2.0, Path::new("a.txt"), 10.0).is_err());
+        assert!(plan(2.0, Path::new("frames"), 10.0).is_err());
+        match plan(2.0, Path::new("a.mp4"), 10.0) {
+            Ok((_, kind, tmp)) => {
+                assert!(headless::ffmpeg_available());
+                assert_eq!(kind, OutputKind::Mp4);
+                assert_eq!(tmp.extension().and_then(|e| e.to_str()), Some("mp4"));
+            }
+            Err(e) => {
+                assert!(!headless::ffmpeg_available());
+                assert!(e.contains("ffmpeg"), "{e}");
+            }
         }
     }
 }

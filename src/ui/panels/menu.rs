@@ -82,6 +82,22 @@ pub(super) fn top_bar(ui: &mut Ui, model: &mut Model, out: &mut UiOutput) {
                 ui.label("Record to");
                 ui.text_edit_singleline(&mut model.record_path);
             });
+            ui.horizontal(|ui| {
+                ui.label("As");
+                let mut formats = vec!["gif", "apng"];
+                if ffmpeg_on_path() {
+                    formats.push("mp4"); // as `intertrack render` offers it
+                }
+                for ext in formats {
+                    let path = std::path::Path::new(model.record_path.trim());
+                    let current = path
+                        .extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case(ext));
+                    if ui.selectable_label(current, ext.to_uppercase()).clicked() {
+                        model.record_path = path.with_extension(ext).to_string_lossy().into_owned();
+                    }
+                }
+            });
             ui.add(egui::Slider::new(&mut model.record_fps, 5..=60).text("frames/s"));
             let enabled = model.recording.is_none();
             if ui
@@ -163,4 +179,11 @@ pub(super) fn help_window(ui: &mut Ui, model: &mut Model) {
             });
         });
     model.view.help = open;
+}
+
+/// Whether ffmpeg runs from the PATH, asked once per process (the menu is
+/// drawn every frame).
+fn ffmpeg_on_path() -> bool {
+    static FOUND: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FOUND.get_or_init(crate::headless::ffmpeg_available)
 }
