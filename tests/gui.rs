@@ -787,3 +787,15 @@ fn redrawing_only_the_damage_gives_the_whole_window() {
     assert!(partial >= 4, "{partial} partial frames");
     assert!(unchanged >= 1, "{unchanged} unchanged frames");
 }
+
+/// The v/ω plot with the robot's limits on (six legend entries), at the
+/// 1600×1000 of the issue: the legend in small text keeps the curves in
+/// view, against `tests/snapshots/gui_limits_legend_1600x1000.png`.
+#[test]
+fn the_input_plot_legend_leaves_the_curves_visible() {
+    let scenario =
+        Scenario::shipped("paper", &["v_limit=0.08", "omega_limit=0.4"]).expect("scenario");
+    let mut h = common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
+    h.run_steps(3);
+    h.snapshot("gui_limits_legend_1600x1000");
+}

@@ -122,8 +122,11 @@ pub(super) fn plots(ui: &mut Ui, model: &mut Model) {
             .y_axis_min_width(40.0)
             .link_cursor(link, [true, false])
             .legend(
+                // Small text: six entries (v/ω with the robot's limits)
+                // at the body size covered a quarter of the plot.
                 Legend::default()
                     .position(egui_plot::Corner::RightTop)
+                    .text_style(egui::TextStyle::Small)
                     .background_alpha(0.6),
             )
     };
