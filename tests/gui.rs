@@ -799,3 +799,41 @@ fn the_input_plot_legend_leaves_the_curves_visible() {
     h.run_steps(3);
     h.snapshot("gui_limits_legend_1600x1000");
 }
+
+/// The Atlas opens against the window's right edge, over the theorem panel
+/// and the phase plane: the world view's half of the scene stays in sight
+/// at 1600×1000. (No snapshot: the Atlas's status line shows its fill time.)
+#[test]
+fn the_atlas_opens_beside_the_world_view() {
+    let scenario = Scenario::from_toml_str(
+        intertrack::scenario::PAPER_TOML,
+        "paper.toml",
+        &["theta0=2".into(), "t_end=5".into()],
+    )
+    .expect("scenario");
+    let mut h = common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
+    h.run_steps(2);
+    h.get_by_label("Atlas").click();
+    h.step();
+    {
+        // A small grid, filled before the picture: the snapshot is stable.
+        let m = h.state_mut();
+        (m.atlas.x.n, m.atlas.y.n) = (4, 3);
+        m.atlas.restart_now();
+        let (scenario, revision) = (m.scenario.clone(), m.revision);
+        assert!(
+            m.atlas
+                .wait(&scenario, revision, std::time::Duration::from_secs(120)),
+            "the atlas did not fill"
+        );
+    }
+    h.run_steps(3);
+    let atlas = h.get_by_label("atlas heatmap").rect();
+    // The left side panel ends near x = 270; the world view is the left half
+    // of the scene between it and the right panel (x ≈ 1100).
+    let world_right = 270.0 + (1100.0 - 270.0) / 2.0;
+    assert!(
+        atlas.left() >= world_right,
+        "the Atlas ({atlas:?}) covers the world view (left of x = {world_right})"
+    );
+}

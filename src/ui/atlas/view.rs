@@ -96,9 +96,18 @@ pub fn atlas_window(ctx: &egui::Context, model: &mut Model, image: AtlasImage) -
     model.atlas.update(&model.scenario, model.revision, now);
     let mut open = model.atlas.open;
     let mut wanted = None;
+    // Opened against the window's right edge, over the theorem panel and
+    // the phase plane, so that the world view (the robot) stays in sight.
+    let screen = ctx.content_rect();
+    let size = [
+        760.0f32.min(screen.width() * 0.48),
+        680.0f32.min(screen.height() - 80.0),
+    ];
     egui::Window::new("Atlas")
         .open(&mut open)
-        .default_size([760.0, 680.0])
+        .pivot(egui::Align2::RIGHT_TOP)
+        .default_pos([screen.right() - 8.0, screen.top() + 40.0])
+        .default_size(size)
         .min_size([420.0, 360.0])
         .resizable(true)
         .show(ctx, |ui| {
