@@ -1,8 +1,8 @@
 //! How fuzz inputs become scenario inputs, and what must hold for each.
 //!
 //! Shared, through `#[path]`, by the fuzz targets (`fuzz/fuzz_targets/`) and
-//! the corpus replay test (`tests/fuzz_corpus.rs`): the parent module must
-//! have the crate's `scenario` module in scope.
+//! the corpus replay test (`core/tests/integration/fuzz_corpus.rs`): the
+//! parent module must have the crate's `scenario` module in scope.
 
 use super::scenario::{Scenario, ScenarioError, PAPER_TOML};
 

@@ -1,6 +1,6 @@
-//! Shared test helpers. Not every integration test uses every item.
+//! Shared test helpers of the app's test binaries (tests/app, tests/gui).
+//! Not every test uses every item.
 #![allow(dead_code)]
 
 pub mod cli;
 pub mod kittest;
-pub mod reference;

@@ -13,8 +13,8 @@
 //! back, and then the error slides on the circle (the same checks, with the
 //! circle's normal ẽ/|ẽ|, and both laws' rates by hand across it).
 
-use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode, Run, SwitchingSet};
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{simulate, Mode, Run, SwitchingSet};
 
 const D: f64 = 0.2;
 const RHO: f64 = 9.8;
@@ -38,8 +38,7 @@ fn sliding_with(drift: Drift, extra: &[&str]) -> Run {
         .chain(["t_end=6", "sample_dt=0.001"].map(String::from))
         .chain(extra.iter().map(|e| e.to_string()))
         .collect();
-    let path =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+    let path = crate::repo().join("assets/scenarios/sliding.toml");
     let s = Scenario::load(&path, &sets).unwrap();
     assert_eq!(s.problem.robot.d, D);
     assert_eq!(s.problem.controller.rho, RHO);
@@ -68,7 +67,7 @@ fn error_rate_by_hand(t: f64, theta: f64, e: [f64; 2], v: f64, w: f64, drift: Dr
 }
 
 /// The body-frame error from the sample's points, not its `e` field.
-fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
+fn error_of(s: &intertrack_core::sim::Sample) -> [f64; 2] {
     let (sn, cs) = s.theta.sin_cos();
     let (ex, ey) = (s.p.x - s.n.x, s.p.y - s.n.y);
     [cs * ex + sn * ey, -sn * ex + cs * ey]
@@ -76,7 +75,7 @@ fn error_of(s: &intertrack::sim::Sample) -> [f64; 2] {
 
 /// How far the executed (v, ω) of a sample not sliding lies from its mode's
 /// law: (3.1) inside, gains k/Δ on, none off (0 within 1e-9 s of a switch).
-fn off_the_law(s: &intertrack::sim::Sample) -> f64 {
+fn off_the_law(s: &intertrack_core::sim::Sample) -> f64 {
     let phase = s.t - (s.t / PERIOD).floor() * PERIOD;
     if [0.0, WIDTH, PERIOD]
         .iter()

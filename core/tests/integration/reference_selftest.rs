@@ -1,9 +1,7 @@
-//! Self-tests of the independent reference integrator (tests/common/reference.rs)
+//! Self-tests of the independent reference integrator (core/tests/integration/reference.rs)
 //! against closed-form solutions and internal consistency checks.
 
-mod common;
-
-use common::reference::{
+use crate::reference::{
     errors_from_pose, first_entry_time, reference_run, reference_run_full, RefController,
     RefParams, RefRun, RefSet, RefTrajectory, MODES,
 };

@@ -4,8 +4,8 @@
 //! falls on a sample, so each sample's input and mode hold until the next
 //! one: the integrals are sums over the samples, exact up to rounding.
 
-use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode};
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{simulate, Mode};
 
 fn gritsbot(sets: &[&str]) -> Scenario {
     let mut all = vec!["sample_dt=0.015625", "sample_period=0.0625"];
@@ -75,7 +75,7 @@ fn digital_metrics_are_the_sums_over_the_samples() {
             &format!("{sets:?}: active fraction"),
         );
         // Peaks over the executed and the commanded inputs.
-        let peak = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| {
+        let peak = |f: &dyn Fn(&intertrack_core::sim::Sample) -> f64| {
             run.samples.iter().map(f).fold(0.0, f64::max)
         };
         assert_eq!(m.peak_v, peak(&|x| x.input.v.abs()), "{sets:?}");
@@ -110,7 +110,7 @@ fn digital_metrics_are_the_sums_over_the_samples() {
 }
 
 fn paper(sets: &[String]) -> Scenario {
-    Scenario::from_toml_str(intertrack::scenario::PAPER_TOML, "paper", sets).unwrap()
+    Scenario::from_toml_str(intertrack_core::scenario::PAPER_TOML, "paper", sets).unwrap()
 }
 
 /// The first t in [lo, hi] where `inside` holds, for a set entered once.

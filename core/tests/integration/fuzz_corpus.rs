@@ -3,17 +3,13 @@
 //! targets call: no input panics; each is accepted (and then round-trips
 //! through `to_toml`) or rejected with a `ScenarioError`.
 
-use std::path::Path;
+use intertrack_core::scenario;
 
-use intertrack::scenario;
-
-#[path = "../fuzz/src/inputs.rs"]
+#[path = "../../../fuzz/src/inputs.rs"]
 mod inputs;
 
 fn replay(target: &str, run: fn(&[u8])) {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("fuzz/corpus")
-        .join(target);
+    let dir = crate::repo().join("fuzz/corpus").join(target);
     let mut count = 0;
     for entry in std::fs::read_dir(&dir).expect("the corpus is committed") {
         let path = entry.expect("a directory entry").path();

@@ -8,8 +8,7 @@ use intertrack::atlas::{self, Axis, CellSummary, Progress, Status, Sweep};
 use intertrack::scenario::{Scenario, Template, PAPER_TOML};
 use intertrack::sim::simulate;
 
-mod common;
-use common::cli::{intertrack, stderr};
+use crate::common::cli::{intertrack, stderr};
 
 const BASE: &[&str] = &["--set", "theta0=2", "--t-end", "6", "-q"];
 

@@ -3,9 +3,9 @@
 //! value, the rate and its time scale (`tests/cli.rs` checks a refusal at
 //! the binary's edge: exit 2, nothing written), and the estimate behind it.
 
-use intertrack::scenario::limits::estimate_steps;
-use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode};
+use intertrack_core::scenario::limits::estimate_steps;
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{simulate, Mode};
 
 /// The error text of the paper's example with `sets`, which must be refused.
 fn refusal(sets: &[&str]) -> String {
@@ -327,7 +327,7 @@ fn steps_forced_by_h_max_or_the_sample_period_are_refused_at_once() {
 /// t_end / h_max steps, the digital loop at least t_end / Ts arcs.
 #[test]
 fn the_forced_steps_are_below_the_steps_taken() {
-    use intertrack::scenario::limits::{drift_cycles, forced_steps, turn_revolutions};
+    use intertrack_core::scenario::limits::{drift_cycles, forced_steps, turn_revolutions};
     for (scenario, sets) in [
         ("paper", &["t_end=2", "simulation.h_max=1e-3"][..]),
         ("sliding", &["simulation.h_max=0.01"]),
@@ -378,7 +378,7 @@ fn the_forced_steps_are_below_the_steps_taken() {
 /// write V = inf rows from t = 0.
 #[test]
 fn a_run_that_overflows_is_a_failure_never_a_sample() {
-    use intertrack::sim::{simulate_into, Sample, SimError};
+    use intertrack_core::sim::{simulate_into, Sample, SimError};
     let mut digital = Scenario::shipped("gritsbot", &[]).unwrap();
     if let Some(a) = &mut digital.problem.actuators {
         a.v_gain = 1e308;
@@ -419,14 +419,14 @@ fn a_run_that_overflows_is_a_failure_never_a_sample() {
         }
     }
     // montecarlo counts such runs as failures: here all of them.
-    let config = intertrack::montecarlo::Config {
+    let config = intertrack_core::montecarlo::Config {
         runs: 3,
         base_seed: 1,
         threads: 1,
     };
-    let progress = intertrack::montecarlo::Progress::new();
-    match intertrack::montecarlo::run(&digital.problem, &digital.options, &config, &progress) {
-        Err(intertrack::montecarlo::MonteCarloError::AllFailed { runs, reason, .. }) => {
+    let progress = intertrack_core::montecarlo::Progress::new();
+    match intertrack_core::montecarlo::run(&digital.problem, &digital.options, &config, &progress) {
+        Err(intertrack_core::montecarlo::MonteCarloError::AllFailed { runs, reason, .. }) => {
             assert_eq!(runs, 3);
             assert!(reason.contains("non-finite"), "{reason}");
         }

@@ -3,8 +3,7 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
-mod common;
-use common::cli::{intertrack, stderr};
+use crate::common::cli::{intertrack, stderr};
 
 #[test]
 fn simulate_writes_the_exact_csv_format() {

@@ -14,8 +14,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-mod common;
-use common::cli::{intertrack, intertrack_in, spawn_intertrack, stderr};
+use crate::common::cli::{intertrack, intertrack_in, spawn_intertrack, stderr};
 
 /// Every path under a folder, with the bytes of each regular file (`None`:
 /// a folder).

@@ -2,8 +2,7 @@
 //! model's problem, the metrics follow, and the Monte Carlo band arrives
 //! from the background without blocking an edit.
 
-mod common;
-use common::kittest::drag;
+use crate::common::kittest::drag;
 use std::time::{Duration, Instant};
 
 use egui::accesskit::Role;
@@ -21,7 +20,7 @@ fn gritsbot() -> Model {
 
 /// A tall window, so that the whole parameters panel is on screen.
 fn harness(model: Model) -> Harness<'static, Model> {
-    common::kittest::panels_harness(model, 1280.0, 1600.0)
+    crate::common::kittest::panels_harness(model, 1280.0, 1600.0)
 }
 
 fn time_saturated(model: &Model) -> f64 {

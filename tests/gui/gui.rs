@@ -2,8 +2,7 @@
 //! Rust, and the real egui panels driven by egui_kittest (pointer drags on
 //! the real sliders).
 
-mod common;
-use common::kittest::drag;
+use crate::common::kittest::drag;
 use egui::accesskit::Role;
 use egui::{Pos2, Vec2};
 use egui_kittest::kittest::Queryable;
@@ -22,7 +21,7 @@ fn intermittent() -> Model {
 }
 
 fn harness(model: Model) -> Harness<'static, Model> {
-    common::kittest::panels_harness(model, 1280.0, 800.0)
+    crate::common::kittest::panels_harness(model, 1280.0, 800.0)
 }
 
 fn n_path(model: &Model) -> Vec<[f64; 2]> {

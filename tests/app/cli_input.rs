@@ -5,8 +5,7 @@
 
 use std::process::Output;
 
-mod common;
-use common::cli::{intertrack, stderr};
+use crate::common::cli::{intertrack, stderr};
 
 /// Exit 2, one line starting `error: `, each needle in it, nothing on stdout.
 fn refused(args: &[&str], needles: &[&str]) -> String {

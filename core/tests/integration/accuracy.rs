@@ -1,13 +1,11 @@
 //! The accuracy bar: over 20 s, positions and heading from `intertrack`
 //! agree with an independent high-accuracy integration of the same hybrid
-//! system (tests/common/reference.rs: RK4 at h = 1e-4 in error coordinates,
+//! system (core/tests/integration/reference.rs: RK4 at h = 1e-4 in error coordinates,
 //! bisection for crossings, Filippov sliding) to within 1e-7 at every sample.
 
-mod common;
-
-use common::reference::{self as r, RefController, RefParams, RefSet, RefTrajectory};
-use intertrack::scenario::Scenario;
-use intertrack::sim::{
+use crate::reference::{self as r, RefController, RefParams, RefSet, RefTrajectory};
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{
     simulate, ControllerKind, Mode, Problem, Reference, Run, SimOptions, SwitchingSet,
 };
 
@@ -157,7 +155,7 @@ fn compare(name: &str, scenario: &Scenario, h_ref: f64) -> (Run, f64) {
 
 fn paper_with(sets: &[&str]) -> Scenario {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scenario::from_toml_str(intertrack::scenario::PAPER_TOML, "paper", &sets).expect("valid")
+    Scenario::from_toml_str(intertrack_core::scenario::PAPER_TOML, "paper", &sets).expect("valid")
 }
 
 #[test]

@@ -1,8 +1,8 @@
 //! Closed-form checks of the production simulator, independent of any
 //! second integrator.
 
-use intertrack::scenario::{Scenario, PAPER_TOML};
-use intertrack::sim::{simulate, Mode, SwitchingSet};
+use intertrack_core::scenario::{Scenario, PAPER_TOML};
+use intertrack_core::sim::{simulate, Mode, SwitchingSet};
 
 fn paper_with(sets: &[&str]) -> Scenario {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
@@ -225,7 +225,7 @@ fn proof_bound_is_never_broken_printed_bound_is() {
         "the sweep must check many periods: {periods}"
     );
     let s = Scenario::load(
-        std::path::Path::new("assets/scenarios/printed-only.toml"),
+        &crate::repo().join("assets/scenarios/printed-only.toml"),
         &[],
     )
     .unwrap();
@@ -271,7 +271,7 @@ fn samples_are_exactly_i_dt_and_end_at_t_end() {
 
 #[test]
 fn metrics_are_consistent() {
-    let s = Scenario::load(std::path::Path::new("assets/scenarios/sliding.toml"), &[]).unwrap();
+    let s = Scenario::load(&crate::repo().join("assets/scenarios/sliding.toml"), &[]).unwrap();
     let run = simulate(&s.problem, &s.options).unwrap();
     let m = &run.metrics;
     let total: f64 = m.time_in_mode.iter().sum();
@@ -315,7 +315,7 @@ fn metrics_are_consistent() {
 fn same_seed_same_run_other_seed_other_run() {
     let load = |seed: &str| {
         let s = Scenario::load(
-            std::path::Path::new("assets/scenarios/aperiodic.toml"),
+            &crate::repo().join("assets/scenarios/aperiodic.toml"),
             &[format!("seed={seed}")],
         )
         .unwrap();
@@ -339,7 +339,7 @@ fn on_the_papers_circle_the_heading_slips_a_turn_every_7_2552_s() {
     let (v, d) = (0.1_f64, 0.2_f64);
     let expected = std::f64::consts::TAU / (1.0 - (v / d).powi(2)).sqrt();
     // ψ(t) = φ(t) − θ(t) with φ = π/2 − t (Ṗ = 0.1·(sin t, cos t)); θ is unwrapped.
-    let psi = |s: &intertrack::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
+    let psi = |s: &intertrack_core::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
     let mut crossings = Vec::new();
     for w in run.samples.windows(2) {
         if w[0].t < 60.0 {
@@ -373,7 +373,7 @@ fn on_the_papers_circle_the_heading_slips_a_turn_every_7_2552_s() {
 fn with_a_short_offset_the_heading_locks_at_the_rest_point() {
     let scenario = paper_with(&["d=0.05", "t_end=300", "sample_dt=0.01"]);
     let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
-    let psi = |s: &intertrack::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
+    let psi = |s: &intertrack_core::sim::Sample| std::f64::consts::FRAC_PI_2 - s.t - s.theta;
     for s in run.samples.iter().filter(|s| s.t >= 250.0) {
         let (sin, cos) = psi(s).sin_cos();
         assert!(

@@ -5,8 +5,7 @@
 
 use std::fmt::Write;
 
-mod common;
-use common::cli::{intertrack, stderr};
+use crate::common::cli::{intertrack, stderr};
 
 fn list_scenario(widths: usize) -> String {
     let mut list = String::with_capacity(widths * 6);

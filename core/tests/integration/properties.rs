@@ -3,8 +3,8 @@
 //! the mode labels agree with the state, and the corrected contraction bound
 //! of Theorem 1 holds for every whole period spent outside the set.
 
-use intertrack::scenario::{Scenario, PAPER_TOML};
-use intertrack::sim::{simulate, Mode, SwitchingSet};
+use intertrack_core::scenario::{Scenario, PAPER_TOML};
+use intertrack_core::sim::{simulate, Mode, SwitchingSet};
 
 /// A small deterministic generator (SplitMix64) for the sweep.
 struct Rng(u64);
@@ -216,7 +216,7 @@ fn digital_crossings_agree_with_a_fine_scan_over_random_loops() {
             .unwrap_or_else(|e| panic!("case {case} {sets:?}: {e}"));
         let run = simulate(&s.problem, &s.options).unwrap();
         let c = &s.problem.controller;
-        let inside = |x: &intertrack::sim::Sample| c.set.g(c.rho, x.e) <= 0.0;
+        let inside = |x: &intertrack_core::sim::Sample| c.set.g(c.rho, x.e) <= 0.0;
         let first_in = run.samples.iter().find(|x| inside(x)).map(|x| x.t);
         match (run.metrics.first_entry, first_in) {
             (Some(te), Some(ti)) => {

@@ -1,8 +1,8 @@
 //! The continuous-time integrator's step budget, counters and summary
 //! fractions.
 
-use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode, SimError};
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{simulate, Mode, SimError};
 
 fn paper(sets: &[&str]) -> Scenario {
     Scenario::shipped("paper", sets).unwrap()
@@ -57,7 +57,7 @@ fn the_summary_fractions_are_the_times_over_the_horizon() {
         (m.saturated_fraction - m.time_saturated / t_end).abs() < 1e-12,
         "{m:?}"
     );
-    let off = m.time_in_mode[intertrack::sim::Mode::Off.index()];
+    let off = m.time_in_mode[intertrack_core::sim::Mode::Off.index()];
     assert!(
         (m.active_fraction - (1.0 - off / t_end)).abs() < 1e-12,
         "{m:?}"
@@ -71,7 +71,7 @@ fn the_summary_fractions_are_the_times_over_the_horizon() {
 fn the_effort_integrals_agree_with_the_samples() {
     let s = paper(&["theta0=2", "t_end=5", "sample_dt=0.0005"]);
     let run = simulate(&s.problem, &s.options).unwrap();
-    let trapezoid = |f: &dyn Fn(&intertrack::sim::Sample) -> f64| -> f64 {
+    let trapezoid = |f: &dyn Fn(&intertrack_core::sim::Sample) -> f64| -> f64 {
         run.samples
             .windows(2)
             .map(|w| 0.5 * (w[1].t - w[0].t) * (f(&w[0]) + f(&w[1])))

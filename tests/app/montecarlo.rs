@@ -8,8 +8,7 @@ use std::process::Output;
 use intertrack::scenario::Scenario;
 use intertrack::sim::simulate;
 
-mod common;
-use common::cli::{intertrack, stderr};
+use crate::common::cli::{intertrack, stderr};
 
 const GRITS: &str = "assets/scenarios/gritsbot.toml";
 const NOISE: [&str; 4] = [

@@ -1,8 +1,8 @@
 //! Where the integrator puts a crossing of the switching set's boundary,
 //! and what the probes of a step see between crossings.
 
-use intertrack::scenario::Scenario;
-use intertrack::sim::{simulate, Mode, Run};
+use intertrack_core::scenario::Scenario;
+use intertrack_core::sim::{simulate, Mode, Run};
 
 fn paper(sets: &[&str]) -> Scenario {
     Scenario::shipped("paper", sets).unwrap()

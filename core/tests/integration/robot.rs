@@ -1,16 +1,12 @@
 //! The real-robot layer (issue 9): scenario keys and their rules, actuator
 //! saturation in continuous time, the digital controller, and the presets.
 
-mod common;
-
-use std::process::Command;
-
-use intertrack::scenario::{Scenario, ScenarioError};
-use intertrack::sim::{Saturation, Wheels};
+use intertrack_core::scenario::{Scenario, ScenarioError};
+use intertrack_core::sim::{Saturation, Wheels};
 
 fn paper_with(sets: &[&str]) -> Result<Scenario, ScenarioError> {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    Scenario::from_toml_str(intertrack::scenario::PAPER_TOML, "paper", &sets)
+    Scenario::from_toml_str(intertrack_core::scenario::PAPER_TOML, "paper", &sets)
 }
 
 const ROBOT_SECTIONS: &str = r#"
@@ -41,7 +37,7 @@ seed = 7
 "#;
 
 fn robot_scenario() -> Scenario {
-    let text = format!("{}{ROBOT_SECTIONS}", intertrack::scenario::PAPER_TOML);
+    let text = format!("{}{ROBOT_SECTIONS}", intertrack_core::scenario::PAPER_TOML);
     Scenario::from_toml_str(&text, "robot", &[]).unwrap()
 }
 
@@ -150,41 +146,14 @@ fn bad_robot_values_name_the_key_and_rule() {
     assert!(paper_with(&["sample_period=0.01", "delay=1"]).is_ok());
 }
 
-#[test]
-fn cli_rejects_a_bad_limit_with_exit_2_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run.csv");
-    let o = Command::new(env!("CARGO_BIN_EXE_intertrack"))
-        .args([
-            "simulate",
-            "--set",
-            "v_limit=-0.2",
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(
-        err.contains("actuators.v_limit") && err.contains("-0.2"),
-        "{err}"
-    );
-    assert!(!out.exists());
-}
-
 // ---------------------------------------------------------------------------
 // Continuous time: saturation, actuator gains, disturbance.
 
-use intertrack::sim::{simulate, Run};
+use intertrack_core::sim::{simulate, Run};
 
 fn load(file: &str, sets: &[&str]) -> Scenario {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("assets/scenarios")
-        .join(file);
+    let path = crate::repo().join("assets/scenarios").join(file);
     Scenario::load(&path, &sets).unwrap()
 }
 
@@ -470,7 +439,7 @@ fn continuous_saturation_matches_an_independent_integration() {
 // ---------------------------------------------------------------------------
 // The digital controller.
 
-use intertrack::sim::{simulate_into, Actuators, Input, NoSamples};
+use intertrack_core::sim::{simulate_into, Actuators, Input, NoSamples};
 
 /// The paper's example with θ0 = 2 (assets/scenarios/sliding.toml) and sets.
 fn theta2(sets: &[&str]) -> Scenario {
@@ -841,7 +810,7 @@ fn digital_runs_are_seeded_and_stream_like_simulate() {
     assert_eq!(summary.metrics, r1.metrics);
     assert_eq!(summary.transitions, r1.transitions);
     // Before τ the input is zero and the mode `off`.
-    assert_eq!(r1.samples[0].mode, intertrack::sim::Mode::Off);
+    assert_eq!(r1.samples[0].mode, intertrack_core::sim::Mode::Off);
     assert_eq!(r1.samples[0].input, Input::ZERO);
     assert_ne!(r1.samples[1].input, Input::ZERO);
 }
@@ -928,17 +897,5 @@ fn digital_first_entry_and_settling_agree_with_a_fine_scan() {
             (None, Some(la)) => assert!(la > s.options.t_end - 1e-3, "{file}: {la}"),
             other => panic!("{file}: {other:?}"),
         }
-    }
-}
-
-#[test]
-fn the_app_lists_and_runs_the_presets() {
-    let mut model = intertrack::ui::Model::new(Scenario::paper());
-    for name in ["gritsbot", "turtlebot3"] {
-        model.load_shipped(name).unwrap();
-        assert_eq!(model.scenario.name, name);
-        assert!(model.scenario.problem.digital.is_some());
-        let run = model.run.as_ref().expect("the preset runs in the app");
-        assert!(run.metrics.time_saturated > 0.0);
     }
 }
