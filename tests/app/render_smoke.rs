@@ -1,10 +1,15 @@
-//! Renders the synthetic demo scene headless and writes PNGs to `target/render_smoke/`.
+//! Renders the synthetic demo scene headless, checks the pixels (the robot
+//! where it is, the background elsewhere) and writes PNGs to
+//! `target/render_smoke/` to look at.
 
 use std::path::PathBuf;
 
 use intertrack::render::demo::{demo_scene, DemoParams};
 use intertrack::render::encode::write_png;
-use intertrack::render::{FrameState, OffscreenRenderer, RenderError, Theme, ViewLayout};
+use intertrack::render::{
+    view_rects, FrameState, OffscreenRenderer, RenderError, Rgba, RgbaImage, SceneInput, Theme,
+    ViewKind, ViewLayout,
+};
 
 fn out_dir() -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/render_smoke");
@@ -13,9 +18,9 @@ fn out_dir() -> PathBuf {
 }
 
 /// Headless renderer; without an adapter the test fails (it never skips).
-fn offscreen(scene: &intertrack::render::SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
+fn offscreen(scene: &intertrack::render::SceneInput, w: u32, h: u32) -> OffscreenRenderer {
     match OffscreenRenderer::new(scene, w, h) {
-        Ok(r) => Some(r),
+        Ok(r) => r,
         Err(e @ RenderError::NoAdapter(_)) => {
             panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
@@ -23,14 +28,119 @@ fn offscreen(scene: &intertrack::render::SceneInput, w: u32, h: u32) -> Option<O
     }
 }
 
+/// Pixels of `image` within `tol` per channel of `colour`, in `rect`
+/// (x0, y0, x1, y1; exclusive ends) and within `radius` px of `centre`.
+fn pixels_near(
+    image: &RgbaImage,
+    (colour, tol): (Rgba, u8),
+    rect: [u32; 4],
+    centre: [f64; 2],
+    radius: f64,
+) -> usize {
+    let c = colour.to_rgba8();
+    let mut count = 0;
+    for y in rect[1]..rect[3] {
+        for x in rect[0]..rect[2] {
+            let (dx, dy) = (
+                f64::from(x) + 0.5 - centre[0],
+                f64::from(y) + 0.5 - centre[1],
+            );
+            if dx.hypot(dy) > radius {
+                continue;
+            }
+            let p = image.pixel(x, y);
+            count += usize::from((0..3).all(|k| p[k].abs_diff(c[k]) <= tol));
+        }
+    }
+    count
+}
+
+/// Like [`pixels_near`] with tolerance 2, counting only pixels whose 3×3
+/// neighbourhood is all `colour`: a filled area such as the chassis, not
+/// the anti-aliased edge of a line that passes through the same grey.
+fn solid_pixels_near(
+    image: &RgbaImage,
+    colour: Rgba,
+    rect: [u32; 4],
+    centre: [f64; 2],
+    radius: f64,
+) -> usize {
+    let c = colour.to_rgba8();
+    let is = |x: u32, y: u32| {
+        let p = image.pixel(x, y);
+        (0..3).all(|k| p[k].abs_diff(c[k]) <= 2)
+    };
+    let mut count = 0;
+    for y in rect[1] + 1..rect[3] - 1 {
+        for x in rect[0] + 1..rect[2] - 1 {
+            let (dx, dy) = (
+                f64::from(x) + 0.5 - centre[0],
+                f64::from(y) + 0.5 - centre[1],
+            );
+            if dx.hypot(dy) > radius {
+                continue;
+            }
+            let solid = (y - 1..=y + 1).all(|v| (x - 1..=x + 1).all(|u| is(u, v)));
+            count += usize::from(solid);
+        }
+    }
+    count
+}
+
+/// What a rendered frame must show, not only that it was written: the
+/// theme's background over most of the image, and in the world view (if the
+/// layout has one) the robot's chassis around M at the frame's sample and
+/// not far from it. Returns (chassis pixels near M, background share).
+fn assert_robot_and_background(
+    image: &RgbaImage,
+    scene: &SceneInput,
+    frame: &FrameState,
+) -> (usize, f64) {
+    let theme = &frame.theme;
+    let all = [0, 0, image.width, image.height];
+    let everywhere = f64::INFINITY;
+    let bg = pixels_near(image, (theme.background, 2), all, [0.0, 0.0], everywhere);
+    let share = bg as f64 / f64::from(image.width * image.height);
+    assert!(
+        share > 0.5,
+        "background covers only {:.1}% of the image",
+        100.0 * share
+    );
+    let mut near = 0;
+    for rect in view_rects(frame.layout, frame.size_px) {
+        if rect.kind != ViewKind::World {
+            continue;
+        }
+        let m = scene.samples[frame.sample].m;
+        let at = frame
+            .world_camera
+            .px_from_world(glam::DVec2::from(m), [rect.w, rect.h]);
+        let centre = [f64::from(rect.x) + at.x, f64::from(rect.y) + at.y];
+        let body = scene.robot_width.unwrap_or(0.0).max(scene.d.abs());
+        let radius = 1.5 * body / frame.world_camera.metres_per_px;
+        let r = [rect.x, rect.y, rect.x + rect.w, rect.y + rect.h];
+        near = solid_pixels_near(image, theme.chassis_fill, r, centre, radius);
+        let total = solid_pixels_near(image, theme.chassis_fill, r, centre, everywhere);
+        eprintln!("chassis: {near} of {total} within {radius:.0} px of M");
+        assert!(
+            near >= 20,
+            "only {near} chassis pixels within {radius:.0} px of M at {centre:?}"
+        );
+        assert!(
+            near * 10 >= total * 9,
+            "{} of {total} chassis-coloured pixels are far from the robot",
+            total - near
+        );
+    }
+    (near, share)
+}
+
 #[test]
 fn smoke_480x270_and_odd_width() {
     let scene = demo_scene(&DemoParams::default());
     let t_index = scene.samples.len() * 2 / 3;
     for (w, h) in [(480, 270), (481, 271)] {
-        let Some(mut off) = offscreen(&scene, w, h) else {
-            return;
-        };
+        let mut off = offscreen(&scene, w, h);
         eprintln!("adapter: {}", off.gpu.describe());
         for layout in [ViewLayout::World, ViewLayout::Both] {
             let frame = FrameState::fit(&scene, [w, h], layout, t_index);
@@ -52,9 +162,7 @@ fn smoke_480x270_and_odd_width() {
 #[test]
 fn figure_1280x720_light_and_dark() {
     let scene = demo_scene(&DemoParams::default());
-    let Some(mut off) = offscreen(&scene, 1280, 720) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 1280, 720);
     for (name, theme) in [("light", Theme::light()), ("dark", Theme::dark())] {
         let mut frame = FrameState::fit(
             &scene,
@@ -64,6 +172,8 @@ fn figure_1280x720_light_and_dark() {
         );
         frame.theme = theme;
         let image = off.render(&frame).expect("render");
+        let (near, share) = assert_robot_and_background(&image, &scene, &frame);
+        eprintln!("{name}: {near} chassis px near M, background {share:.2}");
         write_png(
             out_dir().join(format!("figure_1280x720_{name}.png")),
             &image,
@@ -77,6 +187,8 @@ fn figure_1280x720_light_and_dark() {
         scene.samples.len() * 3 / 4,
     );
     let image = off.render(&frame).expect("render");
+    let (near, share) = assert_robot_and_background(&image, &scene, &frame);
+    eprintln!("world: {near} chassis px near M, background {share:.2}");
     write_png(out_dir().join("figure_1280x720_world.png"), &image).expect("png");
     // Without MSAA lines keep their analytic anti-aliasing.
     let mut no_msaa = OffscreenRenderer::with_samples(&scene, 1280, 720, 1).expect("renderer");
@@ -88,6 +200,8 @@ fn figure_1280x720_light_and_dark() {
         scene.samples.len() / 3,
     );
     let image = no_msaa.render(&frame).expect("render");
+    let (near, share) = assert_robot_and_background(&image, &scene, &frame);
+    eprintln!("no MSAA: {near} chassis px near M, background {share:.2}");
     write_png(out_dir().join("figure_1280x720_light_msaa1.png"), &image).expect("png");
 }
 
@@ -104,30 +218,35 @@ fn follow_camera_close_up_both_signs_of_d() {
             set,
             ..DemoParams::default()
         });
-        let Some(mut off) = offscreen(&scene, 640, 360) else {
-            return;
-        };
+        let mut off = offscreen(&scene, 640, 360);
         let mut frame = FrameState::fit(&scene, [640, 360], ViewLayout::World, 250);
         frame.follow_robot = true;
         frame.world_camera.metres_per_px = 0.004;
         frame.follow(&scene);
         let image = off.render(&frame).expect("render");
+        // Followed, the robot sits in the middle of the view.
+        let (near, share) = assert_robot_and_background(&image, &scene, &frame);
+        eprintln!("{name}: {near} chassis px near M, background {share:.2}");
+        let m = frame
+            .world_camera
+            .px_from_world(glam::DVec2::from(scene.samples[250].m), [640, 360]);
+        assert!(
+            (m.x - 320.0).abs() < 200.0 && (m.y - 180.0).abs() < 120.0,
+            "{name}: M at {m:?}"
+        );
         write_png(out_dir().join(format!("closeup_{name}.png")), &image).expect("png");
     }
 }
 
 #[test]
 fn line_width_is_constant_in_pixels_at_any_zoom() {
-    use intertrack::render::SceneInput;
     let scene = SceneInput {
         reference_path: vec![[-10.0, 0.0], [10.0, 0.0]],
         d: 0.2,
         rho: 1.0,
         ..SceneInput::default()
     };
-    let Some(mut off) = offscreen(&scene, 201, 101) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 201, 101);
     let mut widths = Vec::new();
     for metres_per_px in [0.001, 0.01, 0.1, 1.0] {
         let mut frame = FrameState::fit(&scene, [201, 101], ViewLayout::World, 0);
@@ -159,13 +278,34 @@ fn line_width_is_constant_in_pixels_at_any_zoom() {
 #[test]
 fn phase_only_hidpi() {
     let scene = demo_scene(&DemoParams::default());
-    let Some(mut off) = offscreen(&scene, 960, 960) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 960, 960);
     let mut frame = FrameState::fit(&scene, [960, 960], ViewLayout::Phase, 1200);
     frame.scale = 2.0;
     frame.refit(&scene);
     let image = off.render(&frame).expect("render");
+    // The phase plane alone: mostly background, the error's path drawn in
+    // the mode colours, and no robot (no world view).
+    let (_, share) = assert_robot_and_background(&image, &scene, &frame);
+    let all = [0, 0, 960, 960];
+    let path: usize = frame
+        .theme
+        .modes
+        .iter()
+        .map(|&c| pixels_near(&image, (c, 24), all, [0.0, 0.0], f64::INFINITY))
+        .sum();
+    let chassis = solid_pixels_near(
+        &image,
+        frame.theme.chassis_fill,
+        all,
+        [0.0, 0.0],
+        f64::INFINITY,
+    );
+    eprintln!("phase: background {share:.2}, {path} path px, {chassis} chassis px");
+    assert!(path > 2000, "only {path} pixels of the error path");
+    assert!(
+        chassis < 50,
+        "{chassis} chassis-coloured pixels in the phase plane"
+    );
     write_png(out_dir().join("phase_960_scale2.png"), &image).expect("png");
 }
 
@@ -173,7 +313,6 @@ fn phase_only_hidpi() {
 /// vertical at an odd width (a wrong pitch would shear it).
 #[test]
 fn odd_width_readback_is_not_sheared() {
-    use intertrack::render::SceneInput;
     let scene = SceneInput {
         reference_path: vec![[0.0, -10.0], [0.0, 10.0]],
         d: 0.2,
@@ -181,9 +320,7 @@ fn odd_width_readback_is_not_sheared() {
         ..SceneInput::default()
     };
     let (w, h) = (481, 271);
-    let Some(mut off) = offscreen(&scene, w, h) else {
-        return;
-    };
+    let mut off = offscreen(&scene, w, h);
     let mut frame = FrameState::fit(&scene, [w, h], ViewLayout::World, 0);
     frame.show_grid = false;
     frame.show_legend = false;
@@ -221,9 +358,7 @@ fn pulled_and_instanced_lines_draw_the_same_pixels() {
         scene.samples.len() * 2 / 3,
     );
     for samples in [1, 4] {
-        let Some(mut off) = offscreen(&scene, w, h) else {
-            return;
-        };
+        let mut off = offscreen(&scene, w, h);
         if off.gpu.adapter.get_info().backend == wgpu::Backend::Vulkan {
             assert_eq!(off.renderer.line_path(), LinePath::Pulled);
         }
@@ -278,12 +413,8 @@ fn trail_caches_match_drawing_everything() {
     let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
     let scene = scene_input(&scenario, &run);
     let at = |t: f64| (t / 0.01).round() as usize;
-    let Some(mut cached) = offscreen(&scene, 481, 271) else {
-        return;
-    };
-    let Some(mut direct) = offscreen(&scene, 481, 271) else {
-        return;
-    };
+    let mut cached = offscreen(&scene, 481, 271);
+    let mut direct = offscreen(&scene, 481, 271);
     direct.renderer.set_trail_cache(false);
     // (time, size, caches the frame uses): a cache is built when the same
     // camera comes twice, extended going forward, rebuilt going back, and
@@ -388,7 +519,7 @@ fn extra_paths_are_drawn_up_to_the_current_sample() {
         .collect();
     let (w, h) = (480, 270);
     let render = |scene: &intertrack::render::SceneInput, sample: usize| {
-        let mut off = offscreen(scene, w, h).expect("offscreen");
+        let mut off = offscreen(scene, w, h);
         let mut frame = FrameState::fit(scene, [w, h], ViewLayout::World, sample);
         frame.show_legend = false;
         off.render(&frame).expect("render")
@@ -483,10 +614,13 @@ fn background_layer_gives_the_same_bytes_as_drawing_everything() {
         );
     }
     assert!(reuses >= 4, "only {reuses} frames reused the layer");
-    if let Some(mut msaa) = offscreen(&scene, 320, 180).filter(|o| o.renderer.sample_count() > 1) {
-        for _ in 0..3 {
-            msaa.render(&base).expect("render");
-            assert!(!msaa.renderer.background_reused());
-        }
+    let mut msaa = offscreen(&scene, 320, 180);
+    assert!(
+        msaa.renderer.sample_count() > 1,
+        "the default renderer uses MSAA"
+    );
+    for _ in 0..3 {
+        msaa.render(&base).expect("render");
+        assert!(!msaa.renderer.background_reused());
     }
 }

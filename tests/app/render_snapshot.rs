@@ -15,9 +15,9 @@ fn snapshots() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/snapshots")
 }
 
-fn offscreen(scene: &SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
+fn offscreen(scene: &SceneInput, w: u32, h: u32) -> OffscreenRenderer {
     match OffscreenRenderer::new(scene, w, h) {
-        Ok(r) => Some(r),
+        Ok(r) => r,
         Err(e @ RenderError::NoAdapter(_)) => {
             panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}")
         }
@@ -28,9 +28,7 @@ fn offscreen(scene: &SceneInput, w: u32, h: u32) -> Option<OffscreenRenderer> {
 #[test]
 fn golden_world_and_phase() {
     let scene = demo_scene(&DemoParams::default());
-    let Some(mut off) = offscreen(&scene, 480, 270) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 480, 270);
     let at = scene.samples.len() / 3;
     for (name, layout) in [
         ("world_480x270", ViewLayout::World),
@@ -49,9 +47,7 @@ fn golden_disc_dark_negative_d() {
         set: SwitchSet::Disc,
         ..DemoParams::default()
     });
-    let Some(mut off) = offscreen(&scene, 481, 271) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 481, 271);
     let mut frame = FrameState::fit(
         &scene,
         [481, 271],
@@ -71,16 +67,12 @@ fn golden_disc_dark_negative_d() {
 #[test]
 fn output_is_deterministic() {
     let scene = demo_scene(&DemoParams::default());
-    let Some(mut off) = offscreen(&scene, 320, 200) else {
-        return;
-    };
+    let mut off = offscreen(&scene, 320, 200);
     let frame = FrameState::fit(&scene, [320, 200], ViewLayout::Both, 1500);
     let a = off.render(&frame).expect("render");
     let b = off.render(&frame).expect("render");
     assert_eq!(a, b, "same frame twice");
-    let Some(mut other) = offscreen(&scene, 320, 200) else {
-        return;
-    };
+    let mut other = offscreen(&scene, 320, 200);
     let c = other.render(&frame).expect("render");
     assert_eq!(a, c, "fresh renderer");
 }
@@ -90,12 +82,8 @@ fn appended_samples_render_like_a_full_upload() {
     let scene = demo_scene(&DemoParams::default());
     let mut start = scene.clone();
     start.samples.truncate(700);
-    let Some(mut full) = offscreen(&scene, 400, 300) else {
-        return;
-    };
-    let Some(mut live) = offscreen(&start, 400, 300) else {
-        return;
-    };
+    let mut full = offscreen(&scene, 400, 300);
+    let mut live = offscreen(&start, 400, 300);
     for chunk in scene.samples[700..].chunks(333) {
         let (device, queue) = (&live.gpu.device, &live.gpu.queue);
         live.renderer.append_samples(device, queue, chunk);

@@ -297,18 +297,27 @@ fn paper_theta2_sliding_and_convergence() {
     }
 }
 
-/// Wall time of one 20 s paper run at h = 1e-4 (informational).
+/// The paper's 20 s run at h = 1e-4 (the accuracy bar's reference; its wall
+/// time is `cargo bench -p intertrack-core --bench reference`): one sample
+/// every 0.01 s up to 20 s, the pose's geometry (|N − M| = d) at every
+/// sample, the mode times summing to 20 s, and the robot inside S at the end.
 #[test]
-fn timing_paper_20s() {
+fn paper_20s_run_covers_the_grid_and_keeps_the_geometry() {
     let p = RefParams::paper(2.0);
-    let start = std::time::Instant::now();
-    let s = reference_run(&p, 20.0, 0.01, 1e-4);
-    let el = start.elapsed();
-    println!(
-        "one 20 s run at h=1e-4: {:.3} s wall ({} samples)",
-        el.as_secs_f64(),
-        s.len()
-    );
+    let run = reference_run_full(&p, 20.0, 0.01, 1e-4);
+    assert_eq!(run.samples.len(), 2001);
+    for (i, q) in run.samples.iter().enumerate() {
+        assert!(
+            (q.t - i as f64 * 0.01).abs() < 1e-9,
+            "sample {i} at {}",
+            q.t
+        );
+        let nm = (q.x_n - q.x_m).hypot(q.y_n - q.y_m);
+        assert!((nm - p.d.abs()).abs() < 1e-12, "sample {i}: |N - M| = {nm}");
+    }
+    assert!((run.mode_time.iter().sum::<f64>() - 20.0).abs() < 1e-9);
+    let last = run.samples.last().expect("samples");
+    assert_eq!(last.mode, "inside", "{last:?}");
 }
 
 /// 5. Sweep over headings, signs of d, trajectories and widths (Box set).
