@@ -333,9 +333,18 @@ mod tests {
         let egui = include_str!("../../../vendor/egui-wgpu/src/egui.wgsl");
         for (n, line) in egui.lines().enumerate() {
             let code = line.split("//").next().unwrap_or("");
+            // r_tex_flags too: on lavapipe (Mesa 22.3) a fragment branch on
+            // it recompiled the shader every frame and kept each copy, so a
+            // sequence grew ~0.6 MB a frame and slowed down (issue 20, 7).
             assert!(
-                !(code.contains("if ") && code.contains("r_locals.")),
-                "vendor/egui-wgpu/src/egui.wgsl:{}: a branch on the uniform: {line}",
+                !(code.contains("if ")
+                    && (code.contains("r_locals.") || code.contains("r_tex_flags"))),
+                "vendor/egui-wgpu/src/egui.wgsl:{}: a branch on a uniform: {line}",
+                n + 1
+            );
+            assert!(
+                !(code.contains("if ") && code.contains("wrap_mode")),
+                "vendor/egui-wgpu/src/egui.wgsl:{}: a branch on r_tex_flags' wrap mode: {line}",
                 n + 1
             );
         }
