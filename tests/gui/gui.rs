@@ -794,7 +794,7 @@ fn redrawing_only_the_damage_gives_the_whole_window() {
 fn the_input_plot_legend_leaves_the_curves_visible() {
     let scenario =
         Scenario::shipped("paper", &["v_limit=0.08", "omega_limit=0.4"]).expect("scenario");
-    let mut h = common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
+    let mut h = crate::common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
     h.run_steps(3);
     h.snapshot("gui_limits_legend_1600x1000");
 }
@@ -810,7 +810,7 @@ fn the_atlas_opens_beside_the_world_view() {
         &["theta0=2".into(), "t_end=5".into()],
     )
     .expect("scenario");
-    let mut h = common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
+    let mut h = crate::common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
     h.run_steps(2);
     h.get_by_label("Atlas").click();
     h.step();
