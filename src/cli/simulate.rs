@@ -75,7 +75,10 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     }
     outputs.commit()?;
     if args.json.is_none() && !args.quiet {
-        eprint!("{}", report(&scenario, &run));
+        eprint!(
+            "{}",
+            changed_by(report(&scenario, &run), &args.scenario.sets)
+        );
     }
     Ok(())
 }
@@ -215,7 +218,10 @@ pub(super) fn run_check(args: &CheckArgs) -> Result<(), Failure> {
     let run = run(&scenario)?;
     match &args.json {
         Some(json) => write_summary_json(json, &run)?,
-        None => print!("{}", report(&scenario, &run)),
+        None => print!(
+            "{}",
+            changed_by(report(&scenario, &run), &args.scenario.sets)
+        ),
     }
     Ok(())
 }
@@ -231,6 +237,20 @@ fn write_summary_json(json: &Destination, run: &Run) -> Result<(), Failure> {
 
 fn fmt_time(t: Option<f64>) -> String {
     t.map_or_else(|| "never".to_string(), |t| format!("{t:.6} s"))
+}
+
+/// The report with its first line (the scenario's name and description)
+/// saying which `--set`s changed it: a description such as "θ(0) taken as
+/// 0" no longer holds after `--set theta0=2`.
+fn changed_by(report: String, sets: &[String]) -> String {
+    if sets.is_empty() {
+        return report;
+    }
+    let (first, rest) = report.split_once('\n').unwrap_or((&report, ""));
+    format!(
+        "{first} (changed by --set {})\n{rest}",
+        sets.join(" --set ")
+    )
 }
 
 /// The human-readable theorem check and metrics.

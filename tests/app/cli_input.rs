@@ -458,3 +458,22 @@ fn check_writes_the_summary_json_of_simulate() {
     let o = intertrack(&["check", "--json", "no/such/dir/x.json"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// The report's first line, the scenario's description, says which `--set`s
+/// changed it ("θ(0) taken as 0" is not what `--set theta0=2` runs); without
+/// any it is the description alone.
+#[test]
+fn the_report_says_which_sets_changed_the_scenario() {
+    let o = intertrack(&["check", "--set", "theta0=2", "--t-end", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let first = out.lines().next().unwrap_or("");
+    assert!(first.starts_with("scenario: paper — "), "{first}");
+    assert!(first.ends_with(" (changed by --set theta0=2)"), "{first}");
+    let o = intertrack(&["check", "--t-end", "1"]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        !out.lines().next().unwrap_or("").contains("changed by"),
+        "{out}"
+    );
+}
