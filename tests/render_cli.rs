@@ -183,3 +183,39 @@ fn png_frame_to_stdout() {
     );
     assert!(o.stdout.is_empty());
 }
+
+#[test]
+fn gif_has_one_shared_palette_and_is_deterministic() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a.gif"), dir.path().join("b.gif"));
+    for out in [&a, &b] {
+        ok(&intertrack(&[
+            "render",
+            "--scenario",
+            "assets/scenarios/sliding.toml",
+            "--from",
+            "1",
+            "--to",
+            "2",
+            "--fps",
+            "10",
+            "--size",
+            "320x180",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+        ]));
+    }
+    let (a, b) = (std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+    assert!(a == b, "same command, same bytes");
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::Indexed);
+    let mut decoder = options.read_info(&a[..]).unwrap();
+    assert!(decoder.global_palette().is_some_and(|p| p.len() == 256 * 3));
+    let mut n = 0;
+    while let Some(frame) = decoder.read_next_frame().unwrap() {
+        assert!(frame.palette.is_none(), "frame {n} has a local palette");
+        n += 1;
+    }
+    assert_eq!(n, 11);
+}

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
 use crate::render::encode::{
-    self, ApngWriter, FrameSink, GifWriter, ParallelFrameWriter, SequenceWriter,
+    self, ApngWriter, FrameSink, GifPalette, GifWriter, ParallelFrameWriter, SequenceWriter,
 };
 use crate::render::{
     FrameState, Mode as RenderMode, OffscreenRenderer, PredictedPath, RenderError, RgbaImage,
@@ -375,7 +375,27 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
                 written?;
             }
             _ => {
-                let sink = sequence_sink(&kind, tmp.path(), [w, h], times.len(), fps)?;
+                let sink: Box<dyn FrameSink> = match kind {
+                    // One palette for the whole GIF, from its first, middle
+                    // and last frames (rendered before the stream starts).
+                    OutputKind::Gif => {
+                        let n = times.len();
+                        let samples = [0, n / 2, n.saturating_sub(1)]
+                            .iter()
+                            .filter_map(|&k| times.get(k))
+                            .map(|&t| frames.image_at(t))
+                            .collect::<Result<Vec<_>, _>>()?;
+                        let palette = GifPalette::from_samples(&samples.iter().collect::<Vec<_>>());
+                        Box::new(GifWriter::with_palette(
+                            tmp.path(),
+                            w,
+                            h,
+                            fps.round() as u16,
+                            palette,
+                        )?)
+                    }
+                    _ => sequence_sink(&kind, tmp.path(), [w, h], times.len(), fps)?,
+                };
                 let mut writer = SequenceWriter::spawn(sink, 4);
                 let rendered = frames.each_image(&times, |image| {
                     writer.push(image)?;

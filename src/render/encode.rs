@@ -116,7 +116,9 @@ fn gif_err(e: impl std::fmt::Display) -> RenderError {
     RenderError::Gif(e.to_string())
 }
 
-/// GIF writer: each frame is quantised exactly as a full-frame GIF would be
+/// GIF writer. With [`GifWriter::with_palette`] (what `render` uses) every
+/// frame is mapped to one shared palette and only the changed rectangle is
+/// stored. With [`GifWriter::create`], each frame is quantised exactly as a full-frame GIF would be
 /// (its own colours when it has at most 256, else NeuQuant to 256), but only
 /// the rectangle whose decoded pixels changed since the previous frame is
 /// stored, unchanged pixels inside it transparent over the kept previous
@@ -140,6 +142,104 @@ impl GifWriter {
             inner: GifDeltaEncoder::new(file, width, height, fps)?,
         })
     }
+
+    /// Creates `path` like [`GifWriter::create`], every frame mapped to
+    /// `palette` (the GIF's global colour table; see
+    /// [`GifDeltaEncoder::with_palette`]).
+    pub fn with_palette(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+        fps: u16,
+        palette: GifPalette,
+    ) -> Result<Self, RenderError> {
+        let file = BufWriter::new(File::create(path)?);
+        Ok(GifWriter {
+            inner: GifDeltaEncoder::with_palette(file, width, height, fps, palette)?,
+        })
+    }
+}
+
+/// One palette of at most 255 colours shared by every frame of a GIF (its
+/// global colour table; the 256th entry is the transparent one). Built from
+/// a few sample frames, so colours do not drift from frame to frame and
+/// only the pixels whose picture changed are stored.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct GifPalette {
+    colours: Vec<[u8; 3]>,
+}
+
+impl GifPalette {
+    /// The palette of the opaque pixels of `samples` (e.g. the first, middle
+    /// and last frame): exactly their colours when they are at most 255,
+    /// else 255 colours by NeuQuant (sampling factor 10). Deterministic.
+    pub fn from_samples(samples: &[&RgbaImage]) -> Self {
+        let opaque = || {
+            samples
+                .iter()
+                .flat_map(|s| s.pixels.chunks_exact(4))
+                .filter(|p| p[3] != 0)
+        };
+        let mut exact = std::collections::BTreeSet::new();
+        for p in opaque() {
+            exact.insert([p[0], p[1], p[2]]);
+            if exact.len() > 255 {
+                break;
+            }
+        }
+        if exact.len() <= 255 {
+            return GifPalette {
+                colours: exact.into_iter().collect(),
+            };
+        }
+        let rgba: Vec<u8> = opaque().flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+        let nq = color_quant::NeuQuant::new(10, 255, &rgba);
+        let mut colours: Vec<[u8; 3]> = nq
+            .color_map_rgb()
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        colours.sort_unstable();
+        colours.dedup();
+        GifPalette { colours }
+    }
+
+    /// The colours (at most 255), in table order.
+    pub fn colours(&self) -> &[[u8; 3]] {
+        &self.colours
+    }
+
+    /// The index of the colour nearest `c` (squared RGB distance; the lowest
+    /// index on a tie).
+    pub fn nearest(&self, c: [u8; 3]) -> u8 {
+        let d = |p: &[u8; 3]| -> i32 {
+            (0..3)
+                .map(|j| (i32::from(p[j]) - i32::from(c[j])).pow(2))
+                .sum()
+        };
+        let mut best = (i32::MAX, 0usize);
+        for (i, p) in self.colours.iter().enumerate() {
+            let e = d(p);
+            if e < best.0 {
+                best = (e, i);
+            }
+        }
+        best.1 as u8
+    }
+}
+
+/// The state of a GIF whose frames all use one [`GifPalette`].
+struct Shared {
+    palette: GifPalette,
+    /// Colour → palette index, for the colours met so far.
+    cache: std::collections::HashMap<[u8; 3], u8>,
+    /// The palette index shown at each pixel (the transparent index before
+    /// the first frame).
+    shown: Vec<u8>,
+    /// The previous input frame (RGBA) and its indices (pixels equal to it
+    /// are not looked up again).
+    prev: Vec<u8>,
+    prev_idx: Vec<u8>,
 }
 
 impl FrameSink for GifWriter {
@@ -168,6 +268,8 @@ pub struct GifDeltaEncoder<W: Write> {
     /// The global palette's colours (index = position) and its transparent
     /// index, when the first frame had at most 255 colours.
     global: Option<(std::collections::HashMap<[u8; 3], u8>, u8)>,
+    /// Set when every frame is mapped to one shared palette.
+    shared: Option<Shared>,
 }
 
 impl<W: Write> GifDeltaEncoder<W> {
@@ -185,7 +287,106 @@ impl<W: Write> GifDeltaEncoder<W> {
             delay_cs: (100 / fps.max(1)).max(2),
             canvas: Vec::new(),
             global: None,
+            shared: None,
         })
+    }
+
+    /// An encoder like [`GifDeltaEncoder::new`] whose frames are all mapped
+    /// to `palette` (written as the global colour table with the header):
+    /// each pixel becomes its nearest palette colour, and each frame stores
+    /// the rectangle of pixels whose index changed, the others transparent
+    /// over the kept previous frame. Fully transparent input pixels keep the
+    /// previous frame's pixel.
+    pub fn with_palette(
+        out: W,
+        width: u32,
+        height: u32,
+        fps: u16,
+        palette: GifPalette,
+    ) -> Result<Self, RenderError> {
+        let mut encoder = Self::new(out, width, height, fps)?;
+        let mut table: Vec<u8> = palette.colours.iter().flatten().copied().collect();
+        let clear = palette.colours.len() as u8;
+        table.extend([0, 0, 0]); // the transparent entry
+        let out = encoder
+            .out
+            .take()
+            .ok_or_else(|| RenderError::Gif("encoder already open".into()))?;
+        let mut gif =
+            gif::Encoder::new(out, encoder.width, encoder.height, &table).map_err(gif_err)?;
+        gif.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
+        encoder.encoder = Some(gif);
+        let n = usize::from(encoder.width) * usize::from(encoder.height);
+        encoder.shared = Some(Shared {
+            palette,
+            cache: std::collections::HashMap::new(),
+            shown: vec![clear; n],
+            prev: Vec::new(),
+            prev_idx: Vec::new(),
+        });
+        Ok(encoder)
+    }
+
+    /// [`GifDeltaEncoder::push`] with the shared palette.
+    fn push_shared(&mut self, image: &RgbaImage) -> Result<(), RenderError> {
+        let w = usize::from(self.width);
+        let (Some(shared), Some(encoder)) = (self.shared.as_mut(), self.encoder.as_mut()) else {
+            return Err(RenderError::Gif("encoder not open".into()));
+        };
+        let clear = shared.palette.colours.len() as u8;
+        let mut idx = Vec::with_capacity(image.pixels.len() / 4);
+        for (p, px) in image.pixels.chunks_exact(4).enumerate() {
+            let i = if px[3] == 0 {
+                clear
+            } else if shared.prev.get(p * 4..p * 4 + 4) == Some(px) {
+                shared.prev_idx[p]
+            } else {
+                let c = [px[0], px[1], px[2]];
+                let palette = &shared.palette;
+                *shared.cache.entry(c).or_insert_with(|| palette.nearest(c))
+            };
+            idx.push(i);
+        }
+        let (mut x0, mut y0, mut x1, mut y1) = (w, usize::from(self.height), 0, 0);
+        for (p, &i) in idx.iter().enumerate() {
+            if i != clear && i != shared.shown[p] {
+                let (x, y) = (p % w, p / w);
+                (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+            }
+        }
+        let only_clear = x1 <= x0;
+        if only_clear {
+            (x0, y0, x1, y1) = (0, 0, 1, 1); // one transparent pixel keeps the time
+        }
+        let mut buffer = Vec::with_capacity((x1 - x0) * (y1 - y0));
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let p = y * w + x;
+                let i = idx[p];
+                if only_clear || i == clear || i == shared.shown[p] {
+                    buffer.push(clear);
+                } else {
+                    buffer.push(i);
+                    shared.shown[p] = i;
+                }
+            }
+        }
+        let frame = gif::Frame {
+            left: x0 as u16,
+            top: y0 as u16,
+            width: (x1 - x0) as u16,
+            height: (y1 - y0) as u16,
+            buffer: std::borrow::Cow::Owned(buffer),
+            transparent: Some(clear),
+            delay: self.delay_cs,
+            dispose: gif::DisposalMethod::Keep,
+            ..gif::Frame::default()
+        };
+        encoder.write_frame(&frame).map_err(gif_err)?;
+        shared.prev.clear();
+        shared.prev.extend_from_slice(&image.pixels);
+        shared.prev_idx = idx;
+        Ok(())
     }
 
     /// Adds one frame of `width × height`.
@@ -196,6 +397,9 @@ impl<W: Write> GifDeltaEncoder<W> {
                 "frame of {}×{} in a {w}×{h} GIF",
                 image.width, image.height
             )));
+        }
+        if self.shared.is_some() {
+            return self.push_shared(image);
         }
         // The frame as a full-frame GIF stores it: palette and indices.
         let mut pixels = image.pixels.clone();
@@ -636,5 +840,162 @@ mod tests {
         let (old, _) = composites(&full_frame_gif(&frames, 25));
         let (new, _) = composites(&delta_gif(&frames, 25));
         assert_eq!(new, old);
+    }
+
+    /// The GIF with one palette from the first, middle and last frame
+    /// (`all`: from every frame).
+    fn shared_gif(frames: &[RgbaImage], fps: u16, all: bool) -> Vec<u8> {
+        let n = frames.len();
+        let samples: Vec<&RgbaImage> = match all {
+            true => frames.iter().collect(),
+            false => vec![&frames[0], &frames[n / 2], &frames[n - 1]],
+        };
+        let palette = GifPalette::from_samples(&samples);
+        let mut encoder = GifDeltaEncoder::with_palette(
+            Vec::new(),
+            frames[0].width,
+            frames[0].height,
+            fps,
+            palette,
+        )
+        .expect("new");
+        for image in frames {
+            encoder.push(image).expect("push");
+        }
+        encoder.finish().expect("finish")
+    }
+
+    /// The largest channel difference between the decoded frames and the
+    /// rendered ones, over every frame and pixel.
+    fn max_error(shown: &[Vec<u8>], frames: &[RgbaImage]) -> u8 {
+        assert_eq!(shown.len(), frames.len());
+        shown
+            .iter()
+            .zip(frames)
+            .flat_map(|(a, f)| a.iter().zip(&f.pixels).map(|(x, y)| x.abs_diff(*y)))
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// A scene like a render: a smooth many-colour background (a gradient,
+    /// more than 256 colours), a shaded disc moving across it and a trail
+    /// that grows, 24 frames.
+    fn render_like(n: u32) -> Vec<RgbaImage> {
+        let (w, h) = (120u32, 80u32);
+        (0..n)
+            .map(|k| {
+                let (cx, cy) = (15.0 + 3.5 * k as f32, 40.0 + 10.0 * (k as f32 * 0.3).sin());
+                let mut pixels = Vec::with_capacity((w * h * 4) as usize);
+                for y in 0..h {
+                    for x in 0..w {
+                        let (fx, fy) = (x as f32, y as f32);
+                        let r = ((fx - cx).powi(2) + (fy - cy).powi(2)).sqrt();
+                        let rgba = if r < 9.0 {
+                            let shade = (255.0 - 12.0 * r) as u8;
+                            [shade, 60, 255 - shade / 2, 255]
+                        } else if (fy - 40.0).abs() < 1.5 && fx < cx {
+                            [30, 140, 60, 255]
+                        } else {
+                            [
+                                (200.0 + 40.0 * fx / w as f32) as u8,
+                                (180.0 + 60.0 * fy / h as f32) as u8,
+                                (230.0 - 30.0 * (fx + fy) / (w + h) as f32) as u8,
+                                255,
+                            ]
+                        };
+                        pixels.extend(rgba);
+                    }
+                }
+                RgbaImage {
+                    width: w,
+                    height: h,
+                    pixels,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn shared_palette_gif_is_closer_to_the_frames_and_smaller_than_per_frame_palettes() {
+        let frames = render_like(24);
+        let per_frame = delta_gif(&frames, 25);
+        let shared = shared_gif(&frames, 25, false);
+        let (old, _) = composites(&per_frame);
+        let (new, new_delays) = composites(&shared);
+        assert_eq!(new_delays, vec![4; frames.len()]);
+        let (e_old, e_new) = (max_error(&old, &frames), max_error(&new, &frames));
+        eprintln!(
+            "per-frame palettes: {} bytes, max error {e_old}; shared: {} bytes, max error {e_new}",
+            per_frame.len(),
+            shared.len()
+        );
+        assert!(e_new <= e_old, "shared {e_new} > per-frame {e_old}");
+        assert!(e_new <= BOUND, "max channel error {e_new} > {BOUND}");
+        assert!(
+            shared.len() * 2 < per_frame.len(),
+            "{} vs {}",
+            shared.len(),
+            per_frame.len()
+        );
+        // One global colour table, no frame with a palette of its own.
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::Indexed);
+        let mut decoder = options.read_info(&shared[..]).expect("header");
+        assert!(decoder.global_palette().is_some_and(|p| p.len() == 256 * 3));
+        while let Some(frame) = decoder.read_next_frame().expect("frame") {
+            assert!(frame.palette.is_none());
+        }
+    }
+
+    /// The largest channel error the shared palette may leave on
+    /// [`render_like`] frames (measured: 38; per-frame palettes: 81).
+    const BOUND: u8 = 38;
+
+    #[test]
+    fn shared_palette_gif_is_deterministic() {
+        let frames = render_like(10);
+        assert!(shared_gif(&frames, 25, false) == shared_gif(&frames, 25, false));
+        let samples = [&frames[0], &frames[9]];
+        assert_eq!(
+            GifPalette::from_samples(&samples),
+            GifPalette::from_samples(&samples)
+        );
+    }
+
+    #[test]
+    fn shared_palette_gif_is_exact_with_at_most_255_colours() {
+        let frames = sequence(12, 8);
+        let (old, _) = composites(&full_frame_gif(&frames, 25));
+        // Every frame's colours are sampled: the decoded frames are exact.
+        let (new, _) = composites(&shared_gif(&frames, 25, true));
+        assert!(new == old);
+        for (k, frame) in frames.iter().enumerate() {
+            assert!(new[k] == frame.pixels, "frame {k}");
+        }
+    }
+
+    #[test]
+    fn shared_palette_gif_keeps_transparent_pixels_and_still_frames() {
+        let mut frames = sequence(5, 5);
+        for (k, f) in frames.iter_mut().enumerate() {
+            for p in (k * 7..k * 7 + 30).map(|p| p * 4) {
+                f.pixels[p..p + 4].copy_from_slice(&[9, 9, 9, 0]);
+            }
+        }
+        frames.push(frames[4].clone());
+        let (old, _) = composites(&full_frame_gif(&frames, 25));
+        let (new, _) = composites(&shared_gif(&frames, 25, true));
+        assert!(new == old);
+    }
+
+    #[test]
+    fn nearest_is_the_nearest_colour() {
+        let palette = GifPalette {
+            colours: vec![[0, 0, 0], [10, 10, 10], [250, 0, 0]],
+        };
+        assert_eq!(palette.nearest([4, 4, 4]), 0);
+        assert_eq!(palette.nearest([5, 5, 5]), 0); // a tie: the lowest index
+        assert_eq!(palette.nearest([6, 6, 5]), 1);
+        assert_eq!(palette.nearest([200, 30, 30]), 2);
     }
 }
