@@ -13,7 +13,7 @@ use crate::ui::settings::Settings;
 impl App {
     /// Carries out this frame's actions, in order; each reports on the
     /// model's status line.
-    pub(super) fn apply_actions(&mut self, gpu: &Gpu, actions: Vec<Action>) {
+    pub(super) fn apply_actions(&mut self, gpu: &mut Gpu, actions: Vec<Action>) {
         for action in actions {
             match action {
                 Action::ScreenshotWindow(path) => self.pending_window_shot = Some(path),
@@ -36,11 +36,10 @@ impl App {
                         .ok_or_else(|| "no scene rendered yet".to_string())
                         .and_then(|size| {
                             start_recording(
-                                &gpu.device,
-                                gpu.scene_renderer.target_format(),
+                                gpu,
                                 &self.model,
                                 &path,
-                                fps,
+                                (fps, self.egui_ctx.pixels_per_point()),
                                 size,
                             )
                         }) {

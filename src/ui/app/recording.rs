@@ -3,10 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
+use super::gpu::Gpu;
 use super::scene::frame_state;
 use super::App;
 use crate::headless::{self, OutputKind};
-use crate::render::encode::SequenceWriter;
+use crate::render::encode::{FrameSink, GifPalette, GifWriter, SequenceWriter};
+use crate::render::RgbaImage;
 use crate::ui::capture::{read_texture_rgba, ColorTarget};
 use crate::ui::model::Model;
 use crate::ui::UiError;
@@ -57,21 +59,52 @@ fn plan(t_end: f64, path: &Path, fps: f64) -> Result<(Vec<f64>, OutputKind, Path
     Ok((times, kind, headless::temp_path(path, false)))
 }
 
+/// Renders the model's run at simulated time `t` into `target` (the
+/// nearest sample) and reads it back.
+fn frame_at(
+    gpu: &mut Gpu,
+    model: &Model,
+    target: &ColorTarget,
+    ppp: f32,
+    t: f64,
+) -> Result<RgbaImage, String> {
+    let dt = model.scenario.options.sample_dt;
+    let n = model.run.as_ref().map_or(0, |r| r.samples.len());
+    let mut frame = frame_state(model, target.size(), ppp);
+    frame.sample = ((t / dt).round().max(0.0) as usize).min(n.saturating_sub(1));
+    gpu.scene_renderer.prepare(&gpu.device, &gpu.queue, &frame);
+    gpu.scene_renderer
+        .render(&gpu.device, &gpu.queue, &target.view);
+    read_texture_rgba(&gpu.device, &gpu.queue, target).map_err(|e| e.to_string())
+}
+
 /// Opens the animation file for a recording of the model's run at `fps`
-/// (see [`plan`]).
+/// (see [`plan`]). A GIF gets one palette for the whole run, from its
+/// first, middle and last frames, as `intertrack render` builds it.
 pub(super) fn start_recording(
-    device: &wgpu::Device,
-    format: wgpu::TextureFormat,
+    gpu: &mut Gpu,
     model: &Model,
     path: &Path,
-    fps: u32,
+    (fps, ppp): (u32, f32),
     size: [u32; 2],
 ) -> Result<Recording, String> {
     let fps = f64::from(fps.clamp(1, 100));
     let (times, kind, tmp) = plan(model.scenario.options.t_end, path, fps)?;
-    let sink =
-        headless::sequence_sink(&kind, &tmp, size, times.len(), fps).map_err(|e| e.to_string())?;
-    let target = ColorTarget::new(device, format, size, false).map_err(|e| e.to_string())?;
+    let format = gpu.scene_renderer.target_format();
+    let target = ColorTarget::new(&gpu.device, format, size, false).map_err(|e| e.to_string())?;
+    let sink: Box<dyn FrameSink> = if kind == OutputKind::Gif {
+        let n = times.len();
+        let samples = [0, n / 2, n.saturating_sub(1)]
+            .iter()
+            .filter_map(|&k| times.get(k))
+            .map(|&t| frame_at(gpu, model, &target, ppp, t))
+            .collect::<Result<Vec<_>, _>>()?;
+        let palette = GifPalette::from_samples(&samples.iter().collect::<Vec<_>>());
+        let gif = GifWriter::with_palette(&tmp, size[0], size[1], fps.round() as u16, palette);
+        Box::new(gif.map_err(|e| e.to_string())?)
+    } else {
+        headless::sequence_sink(&kind, &tmp, size, times.len(), fps).map_err(|e| e.to_string())?
+    };
     Ok(Recording {
         writer: SequenceWriter::spawn(sink, 4),
         target,
@@ -89,25 +122,14 @@ impl App {
         let (Some(gpu), Some(rec)) = (self.gpu.as_mut(), self.recording.as_mut()) else {
             return Ok(());
         };
-        let dt = self.model.scenario.options.sample_dt;
-        let n = self.model.run.as_ref().map_or(0, |r| r.samples.len());
+        let ppp = self.egui_ctx.pixels_per_point();
         let mut failed = None;
         // A few frames per displayed frame keeps the window responsive.
         for _ in 0..2 {
             let Some(&t) = rec.times.get(rec.next) else {
                 break;
             };
-            let mut frame = frame_state(
-                &self.model,
-                rec.target.size(),
-                self.egui_ctx.pixels_per_point(),
-            );
-            frame.sample = ((t / dt).round().max(0.0) as usize).min(n.saturating_sub(1));
-            gpu.scene_renderer.prepare(&gpu.device, &gpu.queue, &frame);
-            gpu.scene_renderer
-                .render(&gpu.device, &gpu.queue, &rec.target.view);
-            match read_texture_rgba(&gpu.device, &gpu.queue, &rec.target)
-                .map_err(|e| e.to_string())
+            match frame_at(gpu, &self.model, &rec.target, ppp, t)
                 .and_then(|img| rec.writer.push(img).map_err(|e| e.to_string()))
             {
                 Ok(()) => rec.next += 1,
