@@ -389,12 +389,7 @@ fn the_panels_look_as_they_did() {
 fn clicking_an_atlas_cell_loads_its_parameters() {
     use intertrack::render::heatmap::heatmap_cell_at;
     use std::time::Duration;
-    let scenario = Scenario::from_toml_str(
-        intertrack::scenario::PAPER_TOML,
-        "paper.toml",
-        &["theta0=2".into(), "t_end=5".into()],
-    )
-    .expect("scenario");
+    let scenario = paper_from_theta0_2_for_5_s();
     let mut h = harness(Model::new(scenario));
     h.get_by_label("Atlas").click();
     h.step();
@@ -804,12 +799,7 @@ fn the_input_plot_legend_leaves_the_curves_visible() {
 /// at 1600×1000. (No snapshot: the Atlas's status line shows its fill time.)
 #[test]
 fn the_atlas_opens_beside_the_world_view() {
-    let scenario = Scenario::from_toml_str(
-        intertrack::scenario::PAPER_TOML,
-        "paper.toml",
-        &["theta0=2".into(), "t_end=5".into()],
-    )
-    .expect("scenario");
+    let scenario = paper_from_theta0_2_for_5_s();
     let mut h = crate::common::kittest::panels_harness(Model::new(scenario), 1600.0, 1000.0);
     h.run_steps(2);
     h.get_by_label("Atlas").click();
@@ -835,4 +825,14 @@ fn the_atlas_opens_beside_the_world_view() {
         atlas.left() >= world_right,
         "the Atlas ({atlas:?}) covers the world view (left of x = {world_right})"
     );
+}
+
+/// The paper's example from θ0 = 2 over 5 s: quick to sweep in the Atlas.
+fn paper_from_theta0_2_for_5_s() -> Scenario {
+    Scenario::from_toml_str(
+        intertrack::scenario::PAPER_TOML,
+        "paper.toml",
+        &["theta0=2".into(), "t_end=5".into()],
+    )
+    .expect("scenario")
 }
