@@ -379,11 +379,8 @@ pub fn render(scenario: &Scenario, job: &RenderJob) -> Result<RenderReport, Head
                     // One palette for the whole GIF, from its first, middle
                     // and last frames (rendered before the stream starts).
                     OutputKind::Gif => {
-                        let n = times.len();
-                        let samples = [0, n / 2, n.saturating_sub(1)]
-                            .iter()
-                            .filter_map(|&k| times.get(k))
-                            .map(|&t| frames.image_at(t))
+                        let samples = GifPalette::sample_times(&times)
+                            .map(|t| frames.image_at(t))
                             .collect::<Result<Vec<_>, _>>()?;
                         let palette = GifPalette::from_samples(&samples.iter().collect::<Vec<_>>());
                         Box::new(GifWriter::with_palette(

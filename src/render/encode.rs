@@ -170,6 +170,15 @@ pub struct GifPalette {
 }
 
 impl GifPalette {
+    /// The times of the frames an animation's palette is built from: its
+    /// first, middle and last (fewer when it has fewer frames).
+    pub fn sample_times(times: &[f64]) -> impl Iterator<Item = f64> + '_ {
+        let n = times.len();
+        [0, n / 2, n.saturating_sub(1)]
+            .into_iter()
+            .filter_map(move |k| times.get(k).copied())
+    }
+
     /// The palette of the opaque pixels of `samples` (e.g. the first, middle
     /// and last frame): exactly their colours when they are at most 255,
     /// else 255 colours by NeuQuant (sampling factor 10). Deterministic.

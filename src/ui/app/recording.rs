@@ -93,11 +93,8 @@ pub(super) fn start_recording(
     let format = gpu.scene_renderer.target_format();
     let target = ColorTarget::new(&gpu.device, format, size, false).map_err(|e| e.to_string())?;
     let sink: Box<dyn FrameSink> = if kind == OutputKind::Gif {
-        let n = times.len();
-        let samples = [0, n / 2, n.saturating_sub(1)]
-            .iter()
-            .filter_map(|&k| times.get(k))
-            .map(|&t| frame_at(gpu, model, &target, ppp, t))
+        let samples = GifPalette::sample_times(&times)
+            .map(|t| frame_at(gpu, model, &target, ppp, t))
             .collect::<Result<Vec<_>, _>>()?;
         let palette = GifPalette::from_samples(&samples.iter().collect::<Vec<_>>());
         let gif = GifWriter::with_palette(&tmp, size[0], size[1], fps.round() as u16, palette);
