@@ -189,12 +189,30 @@ pub struct Metrics {
     pub peak_v_commanded: f64,
     /// max |ω| the law commanded.
     pub peak_omega_commanded: f64,
+    /// Commands sent to the actuators: under a digital controller the
+    /// samples that send one (every sample for periodic sampling; for the
+    /// intermittent laws only those inside Ωρ or in an on-window; for
+    /// event-triggered control the triggers and window boundaries), for the
+    /// impulsive law the impulses; `None` for a continuous-time law.
+    pub updates: Option<u64>,
+    /// IAE = ∫ |ẽ| dt over [0, t_end], integrated with the solution.
+    pub iae: f64,
+    /// ISE = ∫ |ẽ|² dt over [0, t_end], integrated with the solution.
+    pub ise: f64,
+    /// max |ẽ| over the last 10 % of the horizon, [0.9 t_end, t_end]: the
+    /// ultimate bound of a law that does not converge to zero.
+    pub final_error: f64,
 }
 
 impl Metrics {
     /// Time spent sliding on the boundary.
     pub fn sliding_time(&self) -> f64 {
         self.time_in_mode[Mode::Sliding.index()]
+    }
+
+    /// `updates` / t_end (1/s); `None` where `updates` is.
+    pub fn update_rate(&self, t_end: f64) -> Option<f64> {
+        self.updates.map(|n| n as f64 / t_end)
     }
 }
 
