@@ -408,6 +408,7 @@ mod tests {
             noise_position: -0.1,
             noise_heading: 0.0,
             seed: 1,
+            trigger: crate::sim::Trigger::Periodic,
         });
         sanitize_robot(&mut p);
         let a = p.actuators.as_ref().unwrap();

@@ -684,6 +684,7 @@ mod tests {
             noise_position: 0.0,
             noise_heading: 0.0,
             seed: 1,
+            trigger: crate::sim::Trigger::Periodic,
         });
         assert_eq!(check(&q, &o, &c), Ok(()));
         assert!(!has_noise(&q));

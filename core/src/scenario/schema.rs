@@ -461,6 +461,7 @@ impl FileScenario {
             k2: c.positive("controller.k2", k.k2)?,
             rho: c.positive("controller.rho", k.rho)?,
             set,
+            inside: crate::sim::InsideLaw::Continuous,
         };
 
         // Schedule.
@@ -775,6 +776,7 @@ impl FileDigital {
             noise_position: sigma("digital.noise_position", self.noise_position)?,
             noise_heading: sigma("digital.noise_heading", self.noise_heading)?,
             seed: c.seed("digital.seed", self.seed.unwrap_or(1))?,
+            trigger: crate::sim::Trigger::Periodic,
         })
     }
 }

@@ -30,11 +30,11 @@ pub use hybrid::{
     SimError, SimOptions, SolverStats, Transition,
 };
 pub use model::{
-    error_rate, Controller, ControllerKind, Input, Kinematics, Mode, Pose, Problem, Robot,
-    SwitchingSet,
+    error_rate, Controller, ControllerKind, Input, InsideLaw, Kinematics, Mode, Pose, Problem,
+    Robot, SwitchingSet,
 };
 pub use reference::Reference;
-pub use robot::{Actuators, Digital, Disturbance, SatPattern, Saturation, Wheels};
+pub use robot::{Actuators, Digital, Disturbance, SatPattern, Saturation, Trigger, Wheels};
 pub use schedule::Schedule;
 pub use short::{Approx, Short};
 pub use theorem::TheoremCheck;

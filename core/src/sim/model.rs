@@ -43,6 +43,18 @@ pub enum ControllerKind {
     Continuous,
 }
 
+/// The law applied while the error is in the switching set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum InsideLaw {
+    /// (3.1), continuously: the paper's law (scenario value `continuous`).
+    #[default]
+    Continuous,
+    /// (3.2)'s windows inside the set too: gains k/Δ_k on [kT, kT + Δ_k),
+    /// zero input for the rest of each period (`intermittent`). The error
+    /// then converges to a bound, not to 0; Theorem 1 does not cover it.
+    Intermittent,
+}
+
 /// The set whose membership selects between (3.1) and (3.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SwitchingSet {
@@ -69,6 +81,8 @@ pub struct Controller {
     pub rho: f64,
     /// Box (paper) or disc.
     pub set: SwitchingSet,
+    /// The law inside the set: (3.1) (the paper) or (3.2)'s windows.
+    pub inside: InsideLaw,
 }
 
 /// A complete closed-loop problem: robot, reference, controller and schedule.

@@ -417,6 +417,24 @@ impl Disturbance {
     }
 }
 
+/// When a digital controller sends a new command to the actuators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Trigger {
+    /// At every sample instant (scenario value `periodic`, the default).
+    Periodic,
+    /// Relative-threshold event triggering (`event`): the command computed
+    /// at the last update t_k is held, and a new one is sent at the first
+    /// t ≥ t_k + `min_interval` where |ẽ(t) − ẽ(t_k)| ≥ σ|ẽ(t)| + ε.
+    Event {
+        /// σ ∈ [0, 1).
+        sigma: f64,
+        /// ε ≥ 0 (m).
+        epsilon: f64,
+        /// The least time between two updates (s), ≥ 0.
+        min_interval: f64,
+    },
+}
+
 /// A sampled-data controller: samples t_j = j·Ts, a delay τ between a
 /// sample and its actuation, and Gaussian noise on the measured pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -431,6 +449,8 @@ pub struct Digital {
     pub noise_heading: f64,
     /// Seed of the noise: the same seed gives the same noise everywhere.
     pub seed: u64,
+    /// When a command is sent: every sample, or on events.
+    pub trigger: Trigger,
 }
 
 impl Digital {
@@ -536,6 +556,7 @@ mod tests {
             noise_position: 1.0,
             noise_heading: 1.0,
             seed: 3,
+            trigger: crate::sim::Trigger::Periodic,
         };
         let xs: Vec<(f64, f64, f64)> = (0..20000).map(|j| d.noise(j)).collect();
         assert_eq!(xs[17], d.noise(17));
@@ -644,6 +665,7 @@ mod tests {
             noise_position,
             noise_heading,
             seed: 5,
+            trigger: crate::sim::Trigger::Periodic,
         };
         let heading_only = digital(0.0, 0.02);
         let position_only = digital(0.003, 0.0);

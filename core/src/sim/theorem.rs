@@ -167,6 +167,7 @@ mod tests {
                 k2,
                 rho: 1.0,
                 set,
+                inside: crate::sim::InsideLaw::Continuous,
             },
             schedule: Schedule::Periodic {
                 period: 0.2,
@@ -269,6 +270,7 @@ mod tests {
             noise_position: 0.0,
             noise_heading: 0.0,
             seed: 1,
+            trigger: crate::sim::Trigger::Periodic,
         });
         let w = warned(&p);
         assert!(

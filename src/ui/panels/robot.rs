@@ -45,6 +45,7 @@ const DEFAULT_DIGITAL: Digital = Digital {
     noise_position: 0.0,
     noise_heading: 0.0,
     seed: 1,
+    trigger: crate::sim::Trigger::Periodic,
 };
 
 /// The Robot section of the parameters panel.

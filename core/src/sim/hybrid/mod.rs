@@ -459,6 +459,7 @@ mod fixtures {
                 k2: 1.0,
                 rho: RHO,
                 set: SwitchingSet::Box,
+                inside: crate::sim::InsideLaw::Continuous,
             },
             schedule: Schedule::Periodic {
                 period: 0.1,
