@@ -525,6 +525,7 @@ pub(crate) fn simulate_digital(
             evaluations: lp.evaluations.get(),
             events: lp.commands,
         },
+        update_times: Vec::new(),
     })
 }
 

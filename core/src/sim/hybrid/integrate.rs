@@ -488,6 +488,7 @@ impl<'a> Integration<'a> {
             metrics: self.metrics,
             theorem: self.theorem,
             stats: self.stats,
+            update_times: Vec::new(),
         }
     }
 }

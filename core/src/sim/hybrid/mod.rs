@@ -245,6 +245,11 @@ pub struct Run {
     pub theorem: TheoremCheck,
     /// Integrator statistics.
     pub stats: SolverStats,
+    /// The instants at which a command was sent where they are discrete:
+    /// an event-triggered controller's updates (window boundaries
+    /// included), the impulsive law's impulses. Empty for periodic
+    /// sampling (every sample sends) and for continuous-time laws.
+    pub update_times: Vec<f64>,
 }
 
 /// Why a simulation could not finish.
