@@ -11,7 +11,8 @@
 //! - [`output`]: CSV and JSON writers, written atomically (sim);
 //! - [`jobs`]: progress, cancellation and the worker pool of batch work;
 //! - [`atlas`]: parameter sweeps on every core, Theorem 1's boundary (sim, scenario, output);
-//! - [`montecarlo`]: runs over the measurement noise, percentile bands of |ẽ| (sim).
+//! - [`montecarlo`]: runs over the measurement noise, percentile bands of |ẽ| (sim);
+//! - [`compare`]: the resource comparison, the laws as variants of one scenario (scenario, atlas, jobs).
 
 // The core's lints on top of the workspace's (Cargo.toml): cargo lets a crate
 // take the workspace's table or write its own, not extend it.
@@ -25,6 +26,7 @@
 #![warn(clippy::allow_attributes_without_reason)]
 
 pub mod atlas;
+pub mod compare;
 pub mod jobs;
 pub mod montecarlo;
 pub mod output;

@@ -36,7 +36,9 @@ pub mod table;
 pub use axis::{Axis, MAX_AXIS_CELLS};
 pub use boundary::{boundary, Boundary, Curves, BOUNDARY_RESOLUTION};
 pub use metric::Metric;
-pub use run::{for_each_cell, run_cell, run_cells, Cell, CellSummary, Progress, Status};
+pub use run::{
+    for_each_cell, run_cell, run_cells, run_scenario, Cell, CellSummary, Progress, Status,
+};
 pub use sweep::{Shard, Sweep, DUTY, MAX_CELLS};
 
 use crate::scenario::ScenarioError;

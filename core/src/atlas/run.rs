@@ -4,6 +4,7 @@ use rayon::prelude::*;
 
 use super::{AtlasError, Sweep};
 pub use crate::jobs::Progress;
+use crate::scenario::Scenario;
 use crate::sim::{simulate_into, NoSamples, Run, TheoremCheck};
 
 /// What became of a cell.
@@ -157,6 +158,12 @@ pub fn run_cell(sweep: &Sweep, i: usize) -> Cell {
             }
         }
     };
+    run_scenario(&scenario)
+}
+
+/// Runs one validated scenario as a cell: what [`run_cell`] does after the
+/// cell's scenario is made (also the comparison's runs, [`crate::compare`]).
+pub fn run_scenario(scenario: &Scenario) -> Cell {
     match simulate_into(&scenario.problem, &scenario.options, &mut NoSamples) {
         Ok(run) => Cell::from_summary(CellSummary::of(&run)),
         Err(e) => {
