@@ -1,11 +1,12 @@
 //! The command-line front end: `intertrack simulate`, `check`, `render`,
-//! `sweep`, `montecarlo`, `gui`.
+//! `sweep`, `montecarlo`, `compare`, `gui`.
 //!
 //! This is the binary's edge: errors become one line on stderr and an exit
 //! code (2 for bad input, 1 for a simulation that could not finish). Each
 //! subcommand lives in a file of its own; this file holds the parser, the
 //! shared scenario arguments and the exit-code policy.
 
+mod compare;
 mod gui;
 mod montecarlo;
 mod render;
@@ -20,6 +21,7 @@ use clap::{Args, Parser, Subcommand};
 use crate::jobs::Progress;
 use crate::output::OutputError;
 use crate::scenario::{Scenario, ScenarioError, Template, DEFAULT_SCENARIO, PAPER_TOML};
+use compare::{run_compare, CompareArgs};
 use gui::{run_gui, GuiArgs};
 use montecarlo::{run_montecarlo, MonteCarloArgs};
 use render::{run_render, RenderArgs};
@@ -83,6 +85,12 @@ enum Command {
     /// settling times, failures) goes to stderr or --json FILE. Needs a
     /// [digital] section; without noise every run is the same (a note says so).
     Montecarlo(MonteCarloArgs),
+    /// Is intermittent control worth it? Run the laws as variants of one
+    /// scenario (paper, continuous, intermittent-everywhere, event, sampled,
+    /// impulsive) and set their resource against their tracking: a CSV row
+    /// per run and a Pareto plot.
+    #[command(long_about = compare::long_about())]
+    Compare(CompareArgs),
     /// Open the interactive tuning app (the default with no subcommand).
     ///
     /// Sliders re-simulate the whole horizon on every change; the theorem
@@ -173,6 +181,7 @@ pub fn main() -> ExitCode {
         Some(Command::Gui(args)) => run_gui(&args),
         Some(Command::Sweep(args)) => run_sweep(&args),
         Some(Command::Montecarlo(args)) => run_montecarlo(&args),
+        Some(Command::Compare(args)) => run_compare(&args),
         // `intertrack` alone: the app on the paper's example, already playing.
         None => run_gui(&GuiArgs {
             play: true,

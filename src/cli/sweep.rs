@@ -307,7 +307,7 @@ fn report_reasons(sweep: &Sweep, first: usize, cells: &[Cell]) {
 
 /// No display is needed for the PNG (see `render`): keep Mesa's implicit
 /// device-select layer from probing for one. Called before any thread starts.
-fn quiet_device_select() {
+pub(super) fn quiet_device_select() {
     if std::env::var_os("NODEVICE_SELECT").is_none()
         && std::env::var_os("WAYLAND_DISPLAY").is_none()
         && std::env::var_os("DISPLAY").is_none()

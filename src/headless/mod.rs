@@ -17,6 +17,7 @@ use crate::render::{
     SceneInput, SwitchSet, Theme, TrailSample, ViewLayout,
 };
 pub mod atlas;
+pub mod compare;
 
 use crate::output::live::{self, Temp};
 use crate::scenario::Scenario;

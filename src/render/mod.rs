@@ -56,6 +56,7 @@ pub mod heatmap;
 pub mod interact;
 pub mod lod;
 pub mod offscreen;
+pub mod pareto;
 pub mod scene;
 pub mod snapshot;
 pub mod theme;

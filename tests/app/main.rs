@@ -10,6 +10,7 @@ mod common;
 mod atlas;
 mod cli;
 mod cli_input;
+mod compare;
 mod golden;
 mod heatmap;
 mod montecarlo;

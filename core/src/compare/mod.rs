@@ -74,12 +74,12 @@ pub enum CompareError {
         rule: String,
     },
     /// A variant's scenario is invalid.
-    #[error("variant `{variant}`: {source}")]
+    #[error("variant `{variant}`: {reason}")]
     Variant {
         /// The variant's label (or the sweep as typed).
         variant: String,
         /// What is wrong with its scenario.
-        source: ScenarioError,
+        reason: ScenarioError,
     },
     /// A swept variant: every point is invalid.
     #[error("--sweep-variant {spec}: every one of the {n} points is invalid; the first: {reason}")]
@@ -207,9 +207,9 @@ impl Plan {
                 sets.extend(variant.builtin.sets(sample_period, digital, period));
                 sets.extend(variant.sets.iter().cloned());
                 let all: Vec<String> = base.sets().iter().chain(&sets).cloned().collect();
-                let err = |source| CompareError::Variant {
+                let err = |reason| CompareError::Variant {
                     variant: name.to_string(),
-                    source,
+                    reason,
                 };
                 let template = Template::parse(&text, base.origin(), &all).map_err(err)?;
                 Ok((sets, template))
@@ -229,9 +229,9 @@ impl Plan {
             template
                 .base()
                 .check_limits(template.origin())
-                .map_err(|source| CompareError::Variant {
+                .map_err(|reason| CompareError::Variant {
                     variant: variant.label.clone(),
-                    source,
+                    reason,
                 })?;
             entries.push(Entry {
                 variant,
