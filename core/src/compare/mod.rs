@@ -351,6 +351,8 @@ pub struct Row {
     pub variant: String,
     /// The swept key and its value at this point; `None` for a variant's run.
     pub point: Option<(String, f64)>,
+    /// The point's index along the sweep; `None` for a variant's run.
+    pub index: Option<usize>,
     /// The run's result: status and the atlas's summary (the numbers of
     /// `simulate --json`).
     pub cell: Cell,
@@ -391,9 +393,9 @@ pub fn run(
     let rows: Vec<Row> = jobs
         .iter()
         .zip(cells)
-        .map(|(&(k, point), cell)| {
+        .map(|(&(k, index), cell)| {
             let entry = &plan.entries[k];
-            let point = match (&entry.sweep, point) {
+            let point = match (&entry.sweep, index) {
                 (Some(s), Some(i)) => Some((s.x.key.clone(), s.values(i).0)),
                 _ => None,
             };
@@ -401,6 +403,7 @@ pub fn run(
                 entry: k,
                 variant: entry.variant.label.clone(),
                 point,
+                index: entry.sweep.as_ref().and(index),
                 cell,
             }
         })
@@ -479,15 +482,12 @@ pub fn csv(plan: &Plan, rows: &[Row]) -> Vec<u8> {
     out
 }
 
-/// The validated scenario of run `point` of entry `entry` (`None`: the
-/// variant's one run): what the row's numbers come from.
-pub fn scenario(
-    plan: &Plan,
-    entry: usize,
-    point: Option<usize>,
-) -> Option<Result<Scenario, ScenarioError>> {
-    let e = plan.entries.get(entry)?;
-    Some(match (&e.sweep, point) {
+/// The validated scenario a row's numbers come from (for a display that
+/// opens one run): the variant's, or its sweep's point; `None` for a row
+/// of another plan.
+pub fn scenario(plan: &Plan, row: &Row) -> Option<Result<Scenario, ScenarioError>> {
+    let e = plan.entries.get(row.entry)?;
+    Some(match (&e.sweep, row.index) {
         (Some(s), Some(i)) => s.scenario(i),
         _ => Ok(e.template.base().clone()),
     })
@@ -653,11 +653,13 @@ mod tests {
             let e = &plan.entries[row.entry];
             let mut sets: Vec<String> = vec!["theta0=2".into(), "t_end=3".into()];
             sets.extend(e.sets.iter().cloned());
-            if let (Some(s), Some((_, v))) = (&e.sweep, &row.point) {
-                let i = (0..s.cell_count()).find(|&i| s.values(i).0 == *v).unwrap();
+            if let (Some(s), Some((_, v)), Some(i)) = (&e.sweep, &row.point, row.index) {
+                assert_eq!(s.values(i).0, *v);
                 sets.extend(s.cell_sets(i));
             }
             let s = Scenario::from_toml_str(PAPER_TOML, "paper.toml", &sets).unwrap();
+            let made = scenario(&plan, row).unwrap().unwrap();
+            assert_eq!((&made.problem, &made.options), (&s.problem, &s.options));
             let want = CellSummary::of(&simulate(&s.problem, &s.options).unwrap());
             assert_eq!(row.cell.summary.as_ref(), Some(&want), "{}", row.variant);
         }
