@@ -537,6 +537,7 @@ pub fn sanitize(problem: &mut Problem) {
             *min = clamp_width(*min, *period);
             *max = clamp_width(*max, *period).max(*min);
         }
+        Schedule::Impulsive { period } => positive(period, POSITIVE_MIN),
     }
     match &mut problem.reference {
         Reference::PaperCircle => {}

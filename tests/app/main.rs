@@ -12,6 +12,7 @@ mod cli;
 mod cli_input;
 mod golden;
 mod heatmap;
+mod impulsive;
 mod montecarlo;
 mod nothing_lost;
 mod render_cli;

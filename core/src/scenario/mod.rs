@@ -608,7 +608,7 @@ mod tests {
     /// Each case: keys of one kind, the switch, then what the new kind needs.
     #[test]
     fn switching_to_each_kind_drops_the_old_kinds_keys() {
-        let cases: [(&[&str], &[&str]); 7] = [
+        let cases: [(&[&str], &[&str]); 8] = [
             (
                 &[
                     "reference.kind=line",
@@ -669,6 +669,14 @@ mod tests {
                 ],
                 &["schedule.width_min=0.02", "schedule.width_max=0.05"],
             ),
+            (
+                &[
+                    "schedule.kind=random",
+                    "schedule.width_min=0.02",
+                    "schedule.kind=impulsive",
+                ],
+                &[],
+            ),
         ];
         for (switch, then) in cases {
             let sets: Vec<&str> = switch.iter().chain(then).copied().collect();
@@ -676,6 +684,67 @@ mod tests {
                 panic!("{sets:?}: {e}");
             }
         }
+    }
+
+    /// The impulsive schedule parses from `kind` and `period`, is written
+    /// back by `to_toml` and read again to the same scenario; its width keys
+    /// and actuator limits are refused, naming the key, the value and the
+    /// rule.
+    #[test]
+    fn the_impulsive_schedule_parses_round_trips_and_refuses_what_does_not_apply() {
+        let s = match paper(&["schedule.kind=impulsive", "period=0.2"]) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(
+            s.problem.schedule,
+            crate::sim::Schedule::Impulsive { period: 0.2 }
+        );
+        let text = s.to_toml();
+        assert!(
+            text.contains("kind = \"impulsive\"\nperiod = 0.2\n"),
+            "{text}"
+        );
+        match Scenario::from_toml_str(&text, "round trip", &[]) {
+            Ok(back) => assert_eq!(back.problem, s.problem),
+            Err(e) => panic!("{e}"),
+        }
+        let refused = |sets: &[&str], needles: &[&str]| {
+            let mut all = vec!["schedule.kind=impulsive"];
+            all.extend_from_slice(sets);
+            match paper(&all) {
+                Ok(_) => panic!("{all:?} accepted"),
+                Err(e) => {
+                    let msg = e.to_string();
+                    for n in needles {
+                        assert!(msg.contains(n), "{all:?}: {msg:?} lacks {n:?}");
+                    }
+                }
+            }
+        };
+        for key in [
+            "width=0.05",
+            "schedule.widths=[0.05]",
+            "schedule.width_min=0.01",
+            "schedule.width_max=0.05",
+            "schedule.seed=3",
+        ] {
+            let name = key.split('=').next().unwrap_or_default();
+            let name = if name == "width" {
+                "schedule.width"
+            } else {
+                name
+            };
+            refused(
+                &[key],
+                &[name, "does not apply to schedule kind `impulsive`"],
+            );
+        }
+        refused(&["v_limit=0.5"], &["schedule.kind", "actuator limits"]);
+        refused(
+            &["digital.sample_period=0.025"],
+            &["schedule.kind", "does not apply under [digital] yet"],
+        );
     }
 
     #[test]

@@ -106,6 +106,7 @@ pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]
         ("schedule", "periodic") => &["period", "width"],
         ("schedule", "list") => &["period", "widths"],
         ("schedule", "random") => &["period", "width_min", "width_max", "seed"],
+        ("schedule", "impulsive") => &["period"],
         _ => return None,
     })
 }
@@ -557,11 +558,25 @@ impl FileScenario {
                     seed: c.seed("schedule.seed", s.seed.unwrap_or(0))?,
                 }
             }
+            "impulsive" => {
+                c.unused(
+                    "schedule",
+                    "impulsive",
+                    &[
+                        ("width", s.width.is_some()),
+                        ("widths", s.widths.is_some()),
+                        ("width_min", s.width_min.is_some()),
+                        ("width_max", s.width_max.is_some()),
+                        ("seed", s.seed.is_some()),
+                    ],
+                )?;
+                Schedule::Impulsive { period }
+            }
             other => {
                 return Err(c.fail(
                     "schedule.kind",
                     format!("\"{other}\""),
-                    "must be one of \"periodic\", \"list\", \"random\"",
+                    "must be one of \"periodic\", \"list\", \"random\", \"impulsive\"",
                 ))
             }
         };
@@ -639,6 +654,25 @@ impl FileScenario {
             .map(|d| d.validate(&c))
             .transpose()?;
         let digital = self.digital.as_ref().map(|d| d.validate(&c)).transpose()?;
+        if let (Some(a), Schedule::Impulsive { .. }) = (&actuators, &schedule) {
+            if a.has_limits() && controller.kind == ControllerKind::Intermittent {
+                return Err(c.fail(
+                    "schedule.kind",
+                    "\"impulsive\"",
+                    "does not apply with actuator limits (actuators.v_limit, omega_limit, wheel_limit): an impulse needs unbounded input",
+                ));
+            }
+        }
+        if digital.is_some()
+            && schedule.is_impulsive()
+            && controller.kind == ControllerKind::Intermittent
+        {
+            return Err(c.fail(
+                "schedule.kind",
+                "\"impulsive\"",
+                "does not apply under [digital] yet",
+            ));
+        }
 
         Ok(Scenario {
             name: self.name.unwrap_or_else(|| "unnamed".to_string()),
@@ -878,6 +912,9 @@ pub(super) fn to_toml(s: &Scenario) -> String {
                 out,
                 "kind = \"random\"\nperiod = {period:?}\nwidth_min = {min:?}\nwidth_max = {max:?}\nseed = {seed}"
             );
+        }
+        Schedule::Impulsive { period } => {
+            let _ = writeln!(out, "kind = \"impulsive\"\nperiod = {period:?}");
         }
     }
     let o = &s.options;

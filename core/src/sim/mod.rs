@@ -7,7 +7,8 @@
 //! - [`model`]: unicycle (2.1), point N, errors (2.4), laws (3.1)–(3.2).
 //! - [`reference`](mod@reference): reference trajectories with exact derivatives and v_max.
 //! - [`robot`]: actuator limits and gains, disturbance, digital controller.
-//! - [`schedule`]: periodic, listed and random widths Δ_k.
+//! - [`schedule`]: periodic, listed and random widths Δ_k, and the impulsive
+//!   limit Δ → 0 (its jump in `impulse`).
 //! - [`solver`]: Dormand–Prince 5(4) steps with dense output.
 //! - [`digital`]: the sampled-data loop (exact arcs between input changes).
 //! - [`hybrid`]: the event-exact integrator (switching instants, boundary
@@ -16,6 +17,7 @@
 
 pub mod digital;
 pub mod hybrid;
+mod impulse;
 pub mod model;
 pub mod reference;
 pub mod robot;

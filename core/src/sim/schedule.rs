@@ -2,7 +2,8 @@
 //!
 //! The paper's law (3.2) applies the gains on `[kT, kT + Δ_k)` and no input on
 //! `[kT + Δ_k, (k+1)T)`. The period T is fixed; the widths may vary from
-//! period to period ("aperiodic" intermittent control).
+//! period to period ("aperiodic" intermittent control). The impulsive kind
+//! is the limit Δ → 0 of Remark 1: no on-window, a jump at each kT.
 
 use super::splitmix::splitmix64;
 
@@ -43,6 +44,16 @@ pub enum Schedule {
         /// Seed of the generator.
         seed: u64,
     },
+    /// The impulsive limit Δ → 0 (the paper's Remark 1): at each kT, with
+    /// the error outside Ωρ, the pose jumps by the limit of the on-window's
+    /// flow, and no input acts in between. Every width is 0, so every
+    /// on-window is empty: [`Schedule::on_end`]`(k)` = kT and
+    /// [`Schedule::phase_at`] is never on. The jump itself is computed by the
+    /// integrators (docs/model.md, "The impulsive limit").
+    Impulsive {
+        /// T (s).
+        period: f64,
+    },
 }
 
 impl Schedule {
@@ -51,11 +62,18 @@ impl Schedule {
         match *self {
             Schedule::Periodic { period, .. }
             | Schedule::List { period, .. }
-            | Schedule::Random { period, .. } => period,
+            | Schedule::Random { period, .. }
+            | Schedule::Impulsive { period } => period,
         }
     }
 
-    /// The width Δ_k of the k-th control interval.
+    /// Whether this is the impulsive limit (every width 0, a jump at kT).
+    pub fn is_impulsive(&self) -> bool {
+        matches!(self, Schedule::Impulsive { .. })
+    }
+
+    /// The width Δ_k of the k-th control interval (0 for the impulsive
+    /// limit: its on-windows are empty).
     pub fn width(&self, k: u64) -> f64 {
         match self {
             Schedule::Periodic { width, .. } => *width,
@@ -66,6 +84,7 @@ impl Schedule {
                 let u = (bits >> 11) as f64 / ((1u64 << 53) - 1) as f64;
                 min + (max - min) * u
             }
+            Schedule::Impulsive { .. } => 0.0,
         }
     }
 
@@ -80,7 +99,8 @@ impl Schedule {
     }
 
     /// The period index k and whether the control is on, at time `t ≥ 0`
-    /// (right-continuous: at t = kT the control is on, at t = kT + Δ_k off).
+    /// (right-continuous: at t = kT the control is on, at t = kT + Δ_k off;
+    /// never on for the impulsive limit, whose on-windows are empty).
     pub fn phase_at(&self, t: f64) -> (u64, bool) {
         let period = self.period();
         let mut k = (t / period).floor().max(0.0) as u64;
@@ -105,15 +125,18 @@ impl Schedule {
                     (lo.min(w), hi.max(w))
                 }),
             Schedule::Random { min, max, .. } => (*min, *max),
+            Schedule::Impulsive { .. } => (0.0, 0.0),
         }
     }
 
-    /// A short name of the kind: `periodic`, `list` or `random`.
+    /// A short name of the kind: `periodic`, `list`, `random` or
+    /// `impulsive`.
     pub fn kind_name(&self) -> &'static str {
         match self {
             Schedule::Periodic { .. } => "periodic",
             Schedule::List { .. } => "list",
             Schedule::Random { .. } => "random",
+            Schedule::Impulsive { .. } => "impulsive",
         }
     }
 }
@@ -223,5 +246,25 @@ mod tests {
         assert_eq!(random.width_range(), (0.03, 0.06));
         let names = [&periodic, &list, &random].map(Schedule::kind_name);
         assert_eq!(names, ["periodic", "list", "random"]);
+    }
+
+    /// The impulsive limit: widths 0, on-windows empty (never on, not even
+    /// at kT), the period index exact as for the other kinds.
+    #[test]
+    fn the_impulsive_limit_has_empty_on_windows() {
+        let s = Schedule::Impulsive { period: 0.1 };
+        assert!(s.is_impulsive());
+        assert!(!Schedule::Periodic {
+            period: 0.1,
+            width: 0.05
+        }
+        .is_impulsive());
+        assert_eq!(s.kind_name(), "impulsive");
+        assert_eq!(s.width(3), 0.0);
+        assert_eq!(s.width_range(), (0.0, 0.0));
+        assert_eq!(s.on_end(43), s.period_start(43));
+        assert_eq!(s.phase_at(0.0), (0, false));
+        assert_eq!(s.phase_at(s.period_start(43)), (43, false));
+        assert_eq!(s.phase_at(s.period_start(43) - 1e-12), (42, false));
     }
 }

@@ -11,11 +11,13 @@ mod digital_metrics;
 mod disturbance_rate;
 mod event_location;
 mod fuzz_corpus;
+mod impulsive;
 mod limits;
 mod properties;
 // The independent reference integrator; not every test uses every item.
 #[allow(dead_code)]
 mod reference;
+mod reference_impulsive;
 mod reference_selftest;
 mod robot;
 mod solver_stats;

@@ -342,6 +342,11 @@ pub(super) fn schedule_editor(ui: &mut Ui, model: &mut Model) {
                 }
                 ui.end_row();
             }
+            Schedule::Impulsive { .. } => {
+                ui.label("Δ");
+                ui.label("→ 0: impulses at kT (docs/model.md)");
+                ui.end_row();
+            }
         }
     });
 }
@@ -351,7 +356,8 @@ pub(super) fn set_period(schedule: &mut Schedule, v: f64) {
     match schedule {
         Schedule::Periodic { period, .. }
         | Schedule::List { period, .. }
-        | Schedule::Random { period, .. } => *period = v,
+        | Schedule::Random { period, .. }
+        | Schedule::Impulsive { period } => *period = v,
     }
 }
 

@@ -10,7 +10,8 @@ use super::{
     Metrics, PeriodContraction, Run, Sample, SampleSink, SimError, SimOptions, SolverStats,
     Transition,
 };
-use crate::sim::model::{Mode, Problem};
+use crate::sim::impulse;
+use crate::sim::model::{ControllerKind, Mode, Problem};
 use crate::sim::schedule::Schedule;
 use crate::sim::solver::{
     dopri5_step, initial_step, next_step_size, State, Step, EFFORT_L1, EFFORT_L2, THETA, X_M, Y_M,
@@ -60,6 +61,9 @@ pub(super) struct Integration<'a> {
     watch: Option<(u64, f64)>,
     /// Mode changes in a burst (Zeno guard).
     zeno: ZenoGuard,
+    /// The impulsive limit's impulses so far, and their instants.
+    impulses: u64,
+    update_times: Vec<f64>,
 }
 
 impl<'a> Integration<'a> {
@@ -80,6 +84,11 @@ impl<'a> Integration<'a> {
         }
         let watch = match regime {
             Regime::Outside { k: 0, on: true, .. } => Some((0, kin0.lyapunov())),
+            // The impulsive limit: period 0 starts with the impulse at t = 0
+            // (V is taken before it, as at every kT).
+            Regime::Outside { k: 0, .. } if problem.schedule.is_impulsive() => {
+                Some((0, kin0.lyapunov()))
+            }
             _ => None,
         };
         let f0 = sim.field(0.0, &y, regime);
@@ -113,10 +122,20 @@ impl<'a> Integration<'a> {
             watch,
             zeno: ZenoGuard::new(&problem.schedule),
             sim,
+            impulses: 0,
+            update_times: Vec::new(),
         }
     }
 
     pub(super) fn run(mut self) -> Result<Run, SimError> {
+        if let Regime::Outside {
+            k: 0, on: false, ..
+        } = self.regime
+        {
+            if self.sim.problem.schedule.is_impulsive() {
+                self.impulse(0)?;
+            }
+        }
         let n = self.opts.sample_count();
         self.advance_to(self.opts.t_end.max((n - 1) as f64 * self.opts.sample_dt))?;
         Ok(self.finish())
@@ -350,6 +369,9 @@ impl<'a> Integration<'a> {
                     }
                 }
                 self.watch = Some((k + 1, v_now));
+                if s.is_impulsive() {
+                    return self.impulse(k + 1);
+                }
                 Regime::Outside {
                     k: k + 1,
                     on: true,
@@ -357,9 +379,15 @@ impl<'a> Integration<'a> {
                 }
             }
             Regime::Sliding { face, k, on, .. } => {
-                // The outside law jumps: is the face still attractive?
-                let (k, on) = if on { (k, false) } else { (k + 1, true) };
-                let inv_width = 1.0 / s.width(k);
+                // The outside law jumps: is the face still attractive? (The
+                // impulsive limit's on-windows are empty: no impulse on the
+                // boundary, which is in the closed set, and its law stays 0.)
+                let (k, on) = if on {
+                    (k, false)
+                } else {
+                    (k + 1, !s.is_impulsive())
+                };
+                let inv_width = self.sim.inv_width(k);
                 let kin = self.sim.kinematics(t, &y);
                 self.sim.sat = self.sim.fresh_sat(&kin, on, inv_width);
                 let (a_in, a_out) = self.sim.face_rates(t, &kin, face, on, inv_width);
@@ -379,6 +407,53 @@ impl<'a> Integration<'a> {
             regime @ (Regime::Inside | Regime::Continuous { .. }) => regime,
         };
         self.change_regime(next, true)
+    }
+
+    /// The impulse at t = kT of the impulsive limit, from outside the set:
+    /// the pose jumps by the fast system's flow ([`impulse::jump`]); where
+    /// the jump stops on ∂Ωρ the regime is decided there as for an error
+    /// arriving from inside (the hand-over happened under the on-window's
+    /// law, which points in: (3.1) takes over if it points in too, the error
+    /// slides where (3.1) points out and the zero input in, and stays outside
+    /// where both point out). An error in the closed set (held outside at a
+    /// corner) gets no impulse.
+    fn impulse(&mut self, k: u64) -> Result<(), SimError> {
+        let t = self.t;
+        let outside = Regime::Outside {
+            k,
+            on: false,
+            inv_width: 0.0,
+        };
+        if self.sim.g(self.sim.kinematics(t, &self.y).e) <= 0.0 {
+            return self.change_regime(outside, true);
+        }
+        let jump = impulse::jump(
+            self.sim.problem,
+            t,
+            DVec2::new(self.y[X_M], self.y[Y_M]),
+            self.y[THETA],
+        )?;
+        self.impulses += 1;
+        self.update_times.push(t);
+        self.y[X_M] = jump.m.x;
+        self.y[Y_M] = jump.m.y;
+        self.y[THETA] = jump.theta;
+        self.y[EFFORT_L1] += jump.effort_l1;
+        let e = self.sim.kinematics(t, &self.y).e;
+        self.settle.observe_point(t, e.length());
+        if !jump.reached {
+            return self.change_regime(outside, true);
+        }
+        self.stats.events += 1;
+        let Decision {
+            regime: next,
+            held_outside,
+        } = self.sim.decide_on_boundary(t, &self.y, true);
+        self.change_regime(next, true)?;
+        if held_outside && next == outside {
+            self.hold_outside = true;
+        }
+        Ok(())
     }
 
     /// Enters `next` at the current time; `refresh`: re-read which limits
@@ -480,6 +555,14 @@ impl<'a> Integration<'a> {
         } else {
             0.0
         };
+        let problem = self.sim.problem;
+        if problem.schedule.is_impulsive()
+            && problem.controller.kind == ControllerKind::Intermittent
+        {
+            // Finite only where (3.1), a continuous-time law, never acted.
+            let t_in = m.time_in_mode[Mode::Inside.index()] + m.time_in_mode[Mode::Sliding.index()];
+            m.updates = (t_in == 0.0).then_some(self.impulses);
+        }
         self.stats.evaluations = self.sim.evaluations;
         Run {
             samples: Vec::new(),
@@ -488,7 +571,7 @@ impl<'a> Integration<'a> {
             metrics: self.metrics,
             theorem: self.theorem,
             stats: self.stats,
-            update_times: Vec::new(),
+            update_times: self.update_times,
         }
     }
 }
@@ -535,7 +618,12 @@ pub(super) struct ZenoGuard {
 impl ZenoGuard {
     pub(super) fn new(schedule: &Schedule) -> Self {
         let (shortest_on, longest_on) = schedule.width_range();
-        let shortest = shortest_on.min(schedule.period() - longest_on).max(0.0);
+        let shortest = if schedule.is_impulsive() {
+            // No on-windows: the impulses are T apart.
+            schedule.period()
+        } else {
+            shortest_on.min(schedule.period() - longest_on).max(0.0)
+        };
         ZenoGuard {
             window: 1e-9f64.min(1e-3 * shortest),
             start: f64::NEG_INFINITY,

@@ -445,7 +445,7 @@ impl<'a> Simulator<'a> {
     /// Decides the regime at a point on (or numerically at) the boundary.
     pub(super) fn decide_on_boundary(&mut self, t: f64, y: &State, from_inside: bool) -> Decision {
         let (k, on) = self.problem.schedule.phase_at(t);
-        let inv_width = 1.0 / self.problem.schedule.width(k);
+        let inv_width = self.inv_width(k);
         let outside = Regime::Outside { k, on, inv_width };
         let kin = self.kinematics(t, y);
         self.sat = self.fresh_sat(&kin, on, inv_width);
@@ -560,14 +560,26 @@ impl<'a> Simulator<'a> {
         if g < -G_EPS {
             Regime::Inside
         } else if g > G_EPS {
-            let inv_width = 1.0 / self.problem.schedule.width(0);
+            // The impulsive limit's on-windows are empty: off between
+            // impulses (the impulse at t = 0 is the driver's).
             Regime::Outside {
                 k: 0,
-                on: true,
-                inv_width,
+                on: !self.problem.schedule.is_impulsive(),
+                inv_width: self.inv_width(0),
             }
         } else {
             self.decide_on_boundary(0.0, y, true).regime
+        }
+    }
+
+    /// 1/Δ_k, or 0 for the impulsive limit (its Δ_k = 0 has no on-window
+    /// whose gain it would scale).
+    pub(super) fn inv_width(&self, k: u64) -> f64 {
+        let width = self.problem.schedule.width(k);
+        if width > 0.0 {
+            1.0 / width
+        } else {
+            0.0
         }
     }
 
