@@ -34,7 +34,10 @@ fn bad_impulsive_input_exits_2_naming_the_key_and_writes_nothing() {
         ),
         (
             &["schedule.kind=impulsive", "digital.sample_period=0.03"],
-            &["schedule.kind", "does not apply under [digital] yet"],
+            &[
+                "schedule.period = 0.1",
+                "integer multiple of digital.sample_period (= 0.03)",
+            ],
         ),
         (
             &["schedule.kind=impulsive", "v_limit=0.5"],
@@ -53,7 +56,15 @@ fn bad_impulsive_input_exits_2_naming_the_key_and_writes_nothing() {
 
 #[test]
 fn an_impulsive_run_writes_its_csv() {
-    for sets in [&["schedule.kind=impulsive", "theta0=2", "t_end=2"][..]] {
+    for sets in [
+        &["schedule.kind=impulsive", "theta0=2", "t_end=2"][..],
+        &[
+            "schedule.kind=impulsive",
+            "theta0=2",
+            "t_end=2",
+            "digital.sample_period=0.02",
+        ],
+    ] {
         let (code, err, written) = simulate(sets);
         assert_eq!(code, Some(0), "{sets:?}: {err}");
         assert!(written, "{sets:?}");

@@ -687,8 +687,9 @@ mod tests {
     }
 
     /// The impulsive schedule parses from `kind` and `period`, is written
-    /// back by `to_toml` and read again to the same scenario; its width keys
-    /// and actuator limits are refused, naming the key, the value and the
+    /// back by `to_toml` and read again to the same scenario; its width keys,
+    /// actuator limits, and (under [digital]) a period that is no multiple of
+    /// Ts or actuator gains are refused, naming the key, the value and the
     /// rule.
     #[test]
     fn the_impulsive_schedule_parses_round_trips_and_refuses_what_does_not_apply() {
@@ -742,9 +743,30 @@ mod tests {
         }
         refused(&["v_limit=0.5"], &["schedule.kind", "actuator limits"]);
         refused(
-            &["digital.sample_period=0.025"],
-            &["schedule.kind", "does not apply under [digital] yet"],
+            &["digital.sample_period=0.03"],
+            &[
+                "schedule.period",
+                "0.1",
+                "integer multiple of digital.sample_period (= 0.03)",
+            ],
         );
+        refused(
+            &["digital.sample_period=0.025", "actuators.v_gain=0.9"],
+            &["schedule.kind", "actuator gains under [digital]"],
+        );
+        // Multiples within rounding are accepted; the continuous baseline
+        // ignores the schedule.
+        for sets in [
+            &["digital.sample_period=0.025"][..],
+            &["period=0.3", "digital.sample_period=0.1"],
+            &["digital.sample_period=0.03", "controller=continuous"],
+        ] {
+            let mut all = vec!["schedule.kind=impulsive"];
+            all.extend_from_slice(sets);
+            if let Err(e) = paper(&all) {
+                panic!("{all:?}: {e}");
+            }
+        }
     }
 
     #[test]

@@ -663,15 +663,18 @@ impl FileScenario {
                 ));
             }
         }
-        if digital.is_some()
-            && schedule.is_impulsive()
-            && controller.kind == ControllerKind::Intermittent
-        {
-            return Err(c.fail(
-                "schedule.kind",
-                "\"impulsive\"",
-                "does not apply under [digital] yet",
-            ));
+        if let (Some(g), Schedule::Impulsive { period }) = (&digital, &schedule) {
+            impulses_on_samples(&c, *period, g.sample_period, controller.kind)?;
+            let gains = actuators
+                .as_ref()
+                .is_some_and(|a| a.v_gain != 1.0 || a.omega_gain != 1.0);
+            if gains && controller.kind == ControllerKind::Intermittent {
+                return Err(c.fail(
+                    "schedule.kind",
+                    "\"impulsive\"",
+                    "does not apply with actuator gains under [digital]: the controller plans each jump on its model of the robot, which executes it in no time",
+                ));
+            }
         }
 
         Ok(Scenario {
@@ -689,6 +692,30 @@ impl FileScenario {
             options,
         })
     }
+}
+
+/// Under a digital controller the impulsive law's impulses fall on samples:
+/// T must be an integer multiple of Ts (within 1e-9, relative), unless the
+/// continuous baseline ignores the schedule.
+fn impulses_on_samples(
+    c: &Check<'_>,
+    period: f64,
+    ts: f64,
+    kind: ControllerKind,
+) -> Result<(), ScenarioError> {
+    let ratio = period / ts;
+    let n = ratio.round();
+    if kind == ControllerKind::Continuous || (n >= 1.0 && (ratio - n).abs() <= 1e-9 * n) {
+        return Ok(());
+    }
+    Err(c.fail(
+        "schedule.period",
+        Short(period),
+        format!(
+            "must be an integer multiple of digital.sample_period (= {}) for the impulsive schedule under [digital]: the impulses are applied at samples",
+            Short(ts)
+        ),
+    ))
 }
 
 impl FileActuators {

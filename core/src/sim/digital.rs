@@ -25,6 +25,7 @@ use super::hybrid::{
 };
 use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem, SwitchingSet};
 use super::robot::{Digital, Disturbance};
+use super::schedule::Schedule;
 use super::theorem::TheoremCheck;
 
 /// `a` rotated by the angle whose (cos, sin) is `r`.
@@ -91,6 +92,83 @@ struct Command {
     executed: Input,
     mode: Mode,
     saturated: bool,
+    /// The impulsive law's jump, applied when the command starts acting.
+    impulse: Option<Impulse>,
+}
+
+/// A jump of the impulsive limit as the digital controller plans it.
+#[derive(Clone, Copy, Debug)]
+struct Impulse {
+    /// The displacement of M in the body frame of the pose it was planned
+    /// from (the robot executes the planned motion in its own frame).
+    dm_body: DVec2,
+    /// The turn.
+    dtheta: f64,
+    /// ∫(|v| + |ω|) dt of the jump.
+    effort_l1: f64,
+}
+
+/// The impulsive law's command at sample j (`None` where another law
+/// applies: the continuous baseline, another schedule, a measured error in
+/// the closed set). At a period start kT (j a multiple of T/Ts, which the
+/// scenario checks is an integer) the controller computes the jump of the
+/// fast system from the measured pose and P(t_j); the robot executes that
+/// motion from its true pose, so the true pose moves by the same
+/// displacement in its own body frame and turns by the same angle. Where the
+/// planned jump reaches ∂Ωρ, the law hands over to (3.1) there, as in
+/// continuous time: the command held until the next sample is (3.1) at the
+/// planned pose after the jump (mode inside; one update, not two). Between
+/// period starts, and after a jump that does not reach ∂Ωρ, the input is
+/// zero (mode off).
+fn impulsive_command(
+    problem: &Problem,
+    digital: &Digital,
+    j: u64,
+    true_pose: Pose,
+) -> Result<Option<Command>, SimError> {
+    let c = &problem.controller;
+    let Schedule::Impulsive { period } = problem.schedule else {
+        return Ok(None);
+    };
+    if c.kind != ControllerKind::Intermittent {
+        return Ok(None);
+    }
+    let t = digital.sample_time(j);
+    let (dx, dy, dtheta) = digital.noise(j);
+    let measured = Pose {
+        m: true_pose.m + DVec2::new(dx, dy),
+        theta: true_pose.theta + dtheta,
+    };
+    let d = problem.robot.d;
+    let kin = Kinematics::new(&problem.reference, d, t, measured.m, measured.theta);
+    if c.set.g(c.rho, kin.e) <= 0.0 {
+        return Ok(None);
+    }
+    let every = ((period / digital.sample_period).round() as u64).max(1);
+    let mut cmd = Command {
+        commanded: Input::ZERO,
+        executed: Input::ZERO,
+        mode: Mode::Off,
+        saturated: false,
+        impulse: None,
+    };
+    if j % every == 0 {
+        let jump = super::impulse::jump(problem, t, measured.m, measured.theta)?;
+        let to_body = DVec2::new(kin.heading.x, -kin.heading.y);
+        cmd.impulse = Some(Impulse {
+            dm_body: rotate(jump.m - measured.m, to_body),
+            dtheta: jump.theta - measured.theta,
+            effort_l1: jump.effort_l1,
+        });
+        if jump.reached {
+            let after = Kinematics::new(&problem.reference, d, t, jump.m, jump.theta);
+            cmd.commanded = Input::gain_law(c.k1, c.k2, d, &after);
+            // The scenario admits no limits and no gains here.
+            cmd.executed = cmd.commanded;
+            cmd.mode = Mode::Inside;
+        }
+    }
+    Ok(Some(cmd))
 }
 
 /// The command computed at sample j from the measured pose.
@@ -131,6 +209,7 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
         executed,
         mode,
         saturated,
+        impulse: None,
     }
 }
 
@@ -169,6 +248,10 @@ struct Loop<'a> {
     upcoming: Vec<(f64, DVec2)>,
     /// Evaluations of the error along an arc by the crossing search.
     evaluations: Cell<u64>,
+    /// The impulsive law's impulses (their instants), and the commands of
+    /// (3.1) that acted.
+    update_times: Vec<f64>,
+    inside_commands: u64,
 }
 
 impl Loop<'_> {
@@ -394,10 +477,33 @@ impl Loop<'_> {
         self.settle.observe(eb.length());
     }
 
+    /// The impulsive law's jump, now: the true pose moves by the planned
+    /// displacement in its own body frame and turns by the planned angle.
+    fn apply_impulse(&mut self, imp: Impulse) {
+        let t = self.t;
+        self.pose.m += rotate(imp.dm_body, self.heading);
+        self.pose.theta += imp.dtheta;
+        let (sin, cos) = self.pose.theta.sin_cos();
+        self.heading = DVec2::new(cos, sin);
+        self.e = self.kinematics(t, (self.pose, self.heading)).e;
+        self.metrics.effort_l1 += imp.effort_l1;
+        self.update_times.push(t);
+        if self.metrics.first_entry.is_none() && self.g(self.e) <= 0.0 {
+            self.metrics.first_entry = Some(t);
+        }
+        self.settle.observe_point(t, self.e.length());
+    }
+
     /// Command `c` starts acting now.
     fn act(&mut self, c: Command) {
         let t = self.t;
         self.commands += 1;
+        if let Some(imp) = c.impulse {
+            self.apply_impulse(imp);
+        }
+        if c.mode == Mode::Inside && c.impulse.is_none() {
+            self.inside_commands += 1;
+        }
         let m = &mut self.metrics;
         m.peak_v = m.peak_v.max(c.executed.v.abs());
         m.peak_omega = m.peak_omega.max(c.executed.omega.abs());
@@ -469,6 +575,8 @@ pub(crate) fn simulate_digital(
         commands: 0,
         upcoming: Vec::new(),
         evaluations: Cell::new(0),
+        update_times: Vec::new(),
+        inside_commands: 0,
     };
     let mut out = Output::new(sink, n as usize, opts.sample_dt);
     let mut pending: VecDeque<Command> = VecDeque::new();
@@ -490,7 +598,11 @@ pub(crate) fn simulate_digital(
         }
         lp.advance(t_next, &mut out)?;
         if t_measure == t_next {
-            pending.push_back(command(problem, digital, j_measure, lp.pose));
+            let cmd = match impulsive_command(problem, digital, j_measure, lp.pose)? {
+                Some(cmd) => cmd,
+                None => command(problem, digital, j_measure, lp.pose),
+            };
+            pending.push_back(cmd);
             j_measure += 1;
         }
         if t_act == t_next {
@@ -513,6 +625,11 @@ pub(crate) fn simulate_digital(
     } else {
         metrics.active_fraction = 1.0;
     }
+    if problem.schedule.is_impulsive() && c.kind == ControllerKind::Intermittent {
+        // Impulses and the commands of (3.1): the zero input in between
+        // sends nothing.
+        metrics.updates = Some(lp.update_times.len() as u64 + lp.inside_commands);
+    }
     Ok(Run {
         samples: Vec::new(),
         transitions: lp.transitions,
@@ -525,7 +642,7 @@ pub(crate) fn simulate_digital(
             evaluations: lp.evaluations.get(),
             events: lp.commands,
         },
-        update_times: Vec::new(),
+        update_times: lp.update_times,
     })
 }
 

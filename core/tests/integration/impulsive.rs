@@ -163,6 +163,7 @@ fn the_jump_stops_on_the_boundary() {
         assert_eq!(entry.t, last, "{set}: enters at its last impulse");
         assert_eq!(entry.from, Mode::Off, "{set}");
         let g = c.set.g(c.rho, entry.e);
+        eprintln!("{set}: the entering jump at {last} stops at g = {g:e}");
         assert!(g.abs() <= 1e-12, "{set}: g = {g:e}");
         assert_eq!(run.metrics.first_entry, Some(last), "{set}");
     }
@@ -221,4 +222,161 @@ fn the_robot_stands_between_impulses_and_samples_at_kt_are_right_limits() {
     let periodic = run_of(&Scenario::shipped("paper", &["theta0=2", "t_end=3"]).unwrap());
     assert!(periodic.update_times.is_empty());
     assert_eq!(periodic.metrics.updates, None);
+}
+
+/// The paper's example with the impulsive schedule under a digital
+/// controller at Ts = `ts`, and `sets` on top.
+fn digital(ts: &str, sets: &[&str]) -> Scenario {
+    let ts_set = format!("digital.sample_period={ts}");
+    let dt_set = format!("sample_dt={ts}");
+    let mut all = vec![ts_set.as_str(), dt_set.as_str()];
+    all.extend_from_slice(sets);
+    impulsive(&all)
+}
+
+/// Under a noise-free digital controller the impulses fall on the samples
+/// that start a period, with the measured (here: true) error outside; (3.1)
+/// is held from the samples inside. Against the independent loop: poses at
+/// every sample to 1e-9 (m, rad), the same impulse instants, and the same
+/// count of updates (impulses + commands of (3.1)).
+#[test]
+fn under_a_digital_controller_it_matches_an_independent_loop() {
+    for (ts, sets) in [
+        ("0.01", &["theta0=2", "set=disc", "t_end=3"][..]),
+        ("0.02", &["x0=-1.0", "y0=0.6", "theta0=2.5", "t_end=3"][..]),
+        ("0.05", &["theta0=2", "period=0.2", "t_end=3"][..]),
+    ] {
+        let s = digital(ts, sets);
+        let run = run_of(&s);
+        let period = s.problem.schedule.period();
+        let every = (period / s.options.sample_dt).round() as u64;
+        let (r, sent) = reference_of(&s).run_digital(s.options.sample_dt, every);
+        assert!(r.impulses.len() >= 2, "{sets:?}: {:?}", r.impulses);
+        assert!(sent > r.impulses.len() as u64, "{sets:?}: enters Ωρ");
+        assert_eq!(run.update_times, r.impulses, "{sets:?}");
+        assert_eq!(run.metrics.updates, Some(sent), "{sets:?}");
+        assert_eq!(run.samples.len(), r.poses.len(), "{sets:?}");
+        let mut worst = 0.0f64;
+        for (x, y) in run.samples.iter().zip(&r.poses) {
+            worst = worst
+                .max((x.m.x - y[0]).hypot(x.m.y - y[1]))
+                .max((x.theta - y[2]).abs());
+        }
+        eprintln!(
+            "digital Ts = {ts} {sets:?}: {} impulses, {sent} updates, max pose error {worst:.2e}",
+            r.impulses.len()
+        );
+        assert!(worst <= 1e-9, "{sets:?}: {worst:e}");
+    }
+}
+
+/// With measurement noise the controller plans each jump from the measured
+/// pose, and the robot executes that motion from its true pose: the true
+/// pose moves by the planned displacement turned from the measured heading
+/// to the true one, and turns by the planned angle (to 1e-9).
+#[test]
+fn under_noise_the_planned_jump_is_executed_in_the_true_body_frame() {
+    let s = digital(
+        "0.01",
+        &[
+            "x0=-1.0",
+            "y0=0.6",
+            "theta0=2.5",
+            "t_end=1.5",
+            "digital.noise_position=0.01",
+            "digital.noise_heading=0.05",
+        ],
+    );
+    let run = run_of(&s);
+    let g = match &s.problem.digital {
+        Some(g) => *g,
+        None => panic!("digital"),
+    };
+    let r = reference_of(&s);
+    assert!(run.update_times.len() >= 5);
+    let mut checked = 0;
+    for &tau in &run.update_times {
+        let j = (tau / 0.01).round() as usize;
+        if j == 0 {
+            continue;
+        }
+        let (before, after) = (&run.samples[j - 1], &run.samples[j]);
+        // Zero input over the sample period before: `before` is the pose at
+        // the impulse's instant, before it.
+        assert_eq!(before.mode, Mode::Off);
+        assert_eq!(after.t, tau);
+        let (dx, dy, dth) = g.noise(j as u64);
+        let measured = [before.m.x + dx, before.m.y + dy, before.theta + dth];
+        let (planned, _) = r.jump(tau, measured);
+        let d_world = (planned[0] - measured[0], planned[1] - measured[1]);
+        // Into the measured body frame, out of the true one.
+        let turn = before.theta - measured[2];
+        let (c, sn) = (turn.cos(), turn.sin());
+        let expect = (
+            c * d_world.0 - sn * d_world.1,
+            sn * d_world.0 + c * d_world.1,
+        );
+        let got = (after.m.x - before.m.x, after.m.y - before.m.y);
+        let dm = (got.0 - expect.0).hypot(got.1 - expect.1);
+        let dth_err = ((after.theta - before.theta) - (planned[2] - measured[2])).abs();
+        assert!(
+            dm <= 1e-9 && dth_err <= 1e-9,
+            "t = {tau}: {dm:e}, {dth_err:e}"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 4, "{checked}");
+}
+
+/// On the figure-eight the error slides on a face of the box between (3.1),
+/// which points out, and the zero input of the impulsive law, which points
+/// in (Filippov, as for the periodic law's rest intervals): on the face
+/// while sliding, moving by the blend, and no impulse while the error is in
+/// the closed set:
+/// each impulse comes from the mode `off`.
+#[test]
+fn it_slides_between_the_zero_input_and_3_1_and_never_jumps_from_the_set() {
+    let s = match Scenario::shipped("figure-eight", &["schedule.kind=impulsive"]) {
+        Ok(s) => s,
+        Err(e) => panic!("{e}"),
+    };
+    let run = run_of(&s);
+    assert!(run.metrics.sliding_time() > 0.1, "{:?}", run.metrics);
+    let c = &s.problem.controller;
+    let sliding: Vec<_> = run
+        .samples
+        .iter()
+        .filter(|x| x.mode == Mode::Sliding)
+        .collect();
+    assert!(sliding.len() > 10);
+    for x in sliding {
+        let g = c.set.g(c.rho, x.e);
+        // On the face to the projection's accuracy between steps, as for
+        // the periodic law (disturbance_rate.rs).
+        assert!(g.abs() < 1e-9, "t = {}: g = {g:e}", x.t);
+        assert!(x.input.v != 0.0, "t = {}: (3.1) blended in", x.t);
+    }
+    assert!(run.update_times.len() >= 2);
+    for &tau in &run.update_times {
+        let before = run
+            .transitions
+            .iter()
+            .rev()
+            .find(|tr| tr.t < tau)
+            .map_or(Mode::Off, |tr| tr.to);
+        assert_eq!(before, Mode::Off, "impulse at {tau}: {:?}", run.transitions);
+    }
+}
+
+/// With a delay τ the planned jump acts with its command, at t_j + τ: the
+/// impulse instants are period starts plus τ.
+#[test]
+fn under_a_delay_the_impulses_act_at_the_sample_plus_the_delay() {
+    let s = digital("0.01", &["theta0=2", "t_end=1", "digital.delay=0.004"]);
+    let run = run_of(&s);
+    assert!(run.update_times.len() >= 2, "{:?}", run.update_times);
+    for (k, &tau) in run.update_times.iter().enumerate() {
+        let j = 10 * k as u64;
+        assert_eq!(tau, j as f64 * 0.01 + 0.004, "impulse {k}");
+    }
 }

@@ -12,6 +12,11 @@
 //!   R(θ)ᵀ(P(t) − N) in closed form; an entry (g = 0) is bisected in t.
 //! - Inside: (3.1) by RK4 at fixed steps ≤ `H_IN` that land on the samples;
 //!   an exit is not supported (it panics: the tests' starts do not leave).
+//! - [`ImpParams::run_digital`]: the noise-free sampled-data loop at Ts: at
+//!   each t_j the error decides: in the closed set (3.1) is held over
+//!   [t_j, t_{j+1}) (RK4 at fixed steps on the held input), outside at a
+//!   period start the jump above and then zero input, or (3.1) from the
+//!   pose after it where it reached ∂Ω, else zero input.
 
 /// Fast-time RK4 step of the jump.
 const H_FAST: f64 = 2e-4;
@@ -196,6 +201,69 @@ impl ImpParams {
             impulses,
             entry,
         }
+    }
+}
+
+impl ImpParams {
+    /// The noise-free digital loop at sample period `ts` (samples at every
+    /// t_j = j·ts, so `dt` must equal `ts`), impulses where j is a multiple
+    /// of `every`. Returns the run and the number of commands that sent
+    /// something (impulses and (3.1)).
+    pub fn run_digital(&self, ts: f64, every: u64) -> (ImpRun, u64) {
+        assert_eq!(self.dt, ts);
+        let n = (self.t_end / self.dt + 1e-9).floor() as u64 + 1;
+        let t_stop = self.t_end.max((n - 1) as f64 * self.dt);
+        let mut y = self.pose;
+        let mut poses = Vec::new();
+        let mut impulses = Vec::new();
+        let mut sent = 0;
+        for j in 0..n {
+            let tj = j as f64 * ts;
+            if tj >= t_stop {
+                poses.push(y);
+                break;
+            }
+            let law = |y: &[f64; 3]| {
+                let e = self.err(tj, y);
+                let (c, s) = (y[2].cos(), y[2].sin());
+                let (vx, vy) = p_dot(tj);
+                let h = (c * vx + s * vy, -s * vx + c * vy);
+                (
+                    self.k1 * e.0 + h.0,
+                    self.k2 * e.1 * self.d.signum() + h.1 / self.d,
+                )
+            };
+            let mut u = (0.0, 0.0);
+            if self.g(self.err(tj, &y)) <= 0.0 {
+                u = law(&y);
+                sent += 1;
+            } else if j % every == 0 {
+                let (y1, reached) = self.jump(tj, y);
+                y = y1;
+                impulses.push(tj);
+                sent += 1;
+                // Handed over to (3.1) on ∂Ω: held from the pose after it.
+                if reached {
+                    u = law(&y);
+                }
+            }
+            poses.push(y);
+            let t_next = ((j + 1) as f64 * ts).min(t_stop);
+            let pieces = ((t_next - tj) / H_IN).ceil().max(1.0) as usize;
+            let h = (t_next - tj) / pieces as f64;
+            let held = |_t: f64, yy: &[f64; 3]| [u.0 * yy[2].cos(), u.0 * yy[2].sin(), u.1];
+            for _ in 0..pieces {
+                y = rk4(&held, 0.0, &y, h);
+            }
+        }
+        (
+            ImpRun {
+                poses,
+                impulses,
+                entry: None,
+            },
+            sent,
+        )
     }
 }
 
