@@ -271,6 +271,7 @@ pub fn report(scenario: &Scenario, run: &Run) -> String {
         Short(p.controller.rho),
         Short(p.schedule.period()),
         match p.schedule.width_range() {
+            _ if p.schedule.is_impulsive() => "Δ → 0 (impulsive)".to_string(),
             (a, b) if a == b => format!("Δ = {}", Short(a)),
             (a, b) => format!(
                 "Δ ∈ [{}, {}] ({})",

@@ -70,3 +70,16 @@ fn an_impulsive_run_writes_its_csv() {
         assert!(written, "{sets:?}");
     }
 }
+
+/// The shipped impulsive scenario checks, and the report names the kind
+/// instead of a width of 0.
+#[test]
+fn the_report_names_the_impulsive_limit() {
+    let o = intertrack(&["check", "--scenario", "assets/scenarios/impulsive.toml"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("T = 0.1, widths Δ → 0 (impulsive), set = box"),
+        "{out}"
+    );
+}

@@ -32,7 +32,7 @@ pub const PAPER_TOML: &str = include_str!("../../../assets/scenarios/paper.toml"
 
 /// The scenarios shipped in `assets/scenarios`, embedded in the binary:
 /// (name, TOML text). [`Scenario::shipped`] loads one by name.
-pub const SHIPPED: [(&str, &str); 11] = [
+pub const SHIPPED: [(&str, &str); 12] = [
     ("paper", PAPER_TOML),
     (
         "intermittent",
@@ -70,6 +70,10 @@ pub const SHIPPED: [(&str, &str); 11] = [
     (
         "turtlebot3",
         include_str!("../../../assets/scenarios/turtlebot3.toml"),
+    ),
+    (
+        "impulsive",
+        include_str!("../../../assets/scenarios/impulsive.toml"),
     ),
 ];
 
