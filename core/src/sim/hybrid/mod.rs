@@ -71,7 +71,9 @@ impl SimOptions {
     }
 }
 
-/// One output row.
+/// One output row. Where the state jumps (the impulsive schedule's impulses
+/// at kT), a sample at that instant shows the right limit: the pose after
+/// the jump, as `input` is the input from t on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
     /// Time (s), exactly i·dt.
