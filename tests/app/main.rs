@@ -13,6 +13,7 @@ mod cli_input;
 mod compare;
 mod golden;
 mod heatmap;
+mod impulsive;
 mod montecarlo;
 mod nothing_lost;
 mod render_cli;

@@ -32,7 +32,7 @@ pub const PAPER_TOML: &str = include_str!("../../../assets/scenarios/paper.toml"
 
 /// The scenarios shipped in `assets/scenarios`, embedded in the binary:
 /// (name, TOML text). [`Scenario::shipped`] loads one by name.
-pub const SHIPPED: [(&str, &str); 11] = [
+pub const SHIPPED: [(&str, &str); 12] = [
     ("paper", PAPER_TOML),
     (
         "intermittent",
@@ -70,6 +70,10 @@ pub const SHIPPED: [(&str, &str); 11] = [
     (
         "turtlebot3",
         include_str!("../../../assets/scenarios/turtlebot3.toml"),
+    ),
+    (
+        "impulsive",
+        include_str!("../../../assets/scenarios/impulsive.toml"),
     ),
 ];
 
@@ -608,7 +612,7 @@ mod tests {
     /// Each case: keys of one kind, the switch, then what the new kind needs.
     #[test]
     fn switching_to_each_kind_drops_the_old_kinds_keys() {
-        let cases: [(&[&str], &[&str]); 7] = [
+        let cases: [(&[&str], &[&str]); 8] = [
             (
                 &[
                     "reference.kind=line",
@@ -669,11 +673,102 @@ mod tests {
                 ],
                 &["schedule.width_min=0.02", "schedule.width_max=0.05"],
             ),
+            (
+                &[
+                    "schedule.kind=random",
+                    "schedule.width_min=0.02",
+                    "schedule.kind=impulsive",
+                ],
+                &[],
+            ),
         ];
         for (switch, then) in cases {
             let sets: Vec<&str> = switch.iter().chain(then).copied().collect();
             if let Err(e) = paper(&sets) {
                 panic!("{sets:?}: {e}");
+            }
+        }
+    }
+
+    /// The impulsive schedule parses from `kind` and `period`, is written
+    /// back by `to_toml` and read again to the same scenario; its width keys,
+    /// actuator limits, and (under [digital]) a period that is no multiple of
+    /// Ts or actuator gains are refused, naming the key, the value and the
+    /// rule.
+    #[test]
+    fn the_impulsive_schedule_parses_round_trips_and_refuses_what_does_not_apply() {
+        let s = match paper(&["schedule.kind=impulsive", "period=0.2"]) {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        assert_eq!(
+            s.problem.schedule,
+            crate::sim::Schedule::Impulsive { period: 0.2 }
+        );
+        let text = s.to_toml();
+        assert!(
+            text.contains("kind = \"impulsive\"\nperiod = 0.2\n"),
+            "{text}"
+        );
+        match Scenario::from_toml_str(&text, "round trip", &[]) {
+            Ok(back) => assert_eq!(back.problem, s.problem),
+            Err(e) => panic!("{e}"),
+        }
+        let refused = |sets: &[&str], needles: &[&str]| {
+            let mut all = vec!["schedule.kind=impulsive"];
+            all.extend_from_slice(sets);
+            match paper(&all) {
+                Ok(_) => panic!("{all:?} accepted"),
+                Err(e) => {
+                    let msg = e.to_string();
+                    for n in needles {
+                        assert!(msg.contains(n), "{all:?}: {msg:?} lacks {n:?}");
+                    }
+                }
+            }
+        };
+        for key in [
+            "width=0.05",
+            "schedule.widths=[0.05]",
+            "schedule.width_min=0.01",
+            "schedule.width_max=0.05",
+            "schedule.seed=3",
+        ] {
+            let name = key.split('=').next().unwrap_or_default();
+            let name = if name == "width" {
+                "schedule.width"
+            } else {
+                name
+            };
+            refused(
+                &[key],
+                &[name, "does not apply to schedule kind `impulsive`"],
+            );
+        }
+        refused(&["v_limit=0.5"], &["schedule.kind", "actuator limits"]);
+        refused(
+            &["digital.sample_period=0.03"],
+            &[
+                "schedule.period",
+                "0.1",
+                "integer multiple of digital.sample_period (= 0.03)",
+            ],
+        );
+        refused(
+            &["digital.sample_period=0.025", "actuators.v_gain=0.9"],
+            &["schedule.kind", "actuator gains under [digital]"],
+        );
+        // Multiples within rounding are accepted; the continuous baseline
+        // ignores the schedule.
+        for sets in [
+            &["digital.sample_period=0.025"][..],
+            &["period=0.3", "digital.sample_period=0.1"],
+            &["digital.sample_period=0.03", "controller=continuous"],
+        ] {
+            let mut all = vec!["schedule.kind=impulsive"];
+            all.extend_from_slice(sets);
+            if let Err(e) = paper(&all) {
+                panic!("{all:?}: {e}");
             }
         }
     }

@@ -106,6 +106,7 @@ pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]
         ("schedule", "periodic") => &["period", "width"],
         ("schedule", "list") => &["period", "widths"],
         ("schedule", "random") => &["period", "width_min", "width_max", "seed"],
+        ("schedule", "impulsive") => &["period"],
         _ => return None,
     })
 }
@@ -557,11 +558,25 @@ impl FileScenario {
                     seed: c.seed("schedule.seed", s.seed.unwrap_or(0))?,
                 }
             }
+            "impulsive" => {
+                c.unused(
+                    "schedule",
+                    "impulsive",
+                    &[
+                        ("width", s.width.is_some()),
+                        ("widths", s.widths.is_some()),
+                        ("width_min", s.width_min.is_some()),
+                        ("width_max", s.width_max.is_some()),
+                        ("seed", s.seed.is_some()),
+                    ],
+                )?;
+                Schedule::Impulsive { period }
+            }
             other => {
                 return Err(c.fail(
                     "schedule.kind",
                     format!("\"{other}\""),
-                    "must be one of \"periodic\", \"list\", \"random\"",
+                    "must be one of \"periodic\", \"list\", \"random\", \"impulsive\"",
                 ))
             }
         };
@@ -639,6 +654,28 @@ impl FileScenario {
             .map(|d| d.validate(&c))
             .transpose()?;
         let digital = self.digital.as_ref().map(|d| d.validate(&c)).transpose()?;
+        if let (Some(a), Schedule::Impulsive { .. }) = (&actuators, &schedule) {
+            if a.has_limits() && controller.kind == ControllerKind::Intermittent {
+                return Err(c.fail(
+                    "schedule.kind",
+                    "\"impulsive\"",
+                    "does not apply with actuator limits (actuators.v_limit, omega_limit, wheel_limit): an impulse needs unbounded input",
+                ));
+            }
+        }
+        if let (Some(g), Schedule::Impulsive { period }) = (&digital, &schedule) {
+            impulses_on_samples(&c, *period, g.sample_period, controller.kind)?;
+            let gains = actuators
+                .as_ref()
+                .is_some_and(|a| a.v_gain != 1.0 || a.omega_gain != 1.0);
+            if gains && controller.kind == ControllerKind::Intermittent {
+                return Err(c.fail(
+                    "schedule.kind",
+                    "\"impulsive\"",
+                    "does not apply with actuator gains under [digital]: the controller plans each jump on its model of the robot, which executes it in no time",
+                ));
+            }
+        }
 
         Ok(Scenario {
             name: self.name.unwrap_or_else(|| "unnamed".to_string()),
@@ -655,6 +692,30 @@ impl FileScenario {
             options,
         })
     }
+}
+
+/// Under a digital controller the impulsive law's impulses fall on samples:
+/// T must be an integer multiple of Ts (within 1e-9, relative), unless the
+/// continuous baseline ignores the schedule.
+fn impulses_on_samples(
+    c: &Check<'_>,
+    period: f64,
+    ts: f64,
+    kind: ControllerKind,
+) -> Result<(), ScenarioError> {
+    let ratio = period / ts;
+    let n = ratio.round();
+    if kind == ControllerKind::Continuous || (n >= 1.0 && (ratio - n).abs() <= 1e-9 * n) {
+        return Ok(());
+    }
+    Err(c.fail(
+        "schedule.period",
+        Short(period),
+        format!(
+            "must be an integer multiple of digital.sample_period (= {}) for the impulsive schedule under [digital]: the impulses are applied at samples",
+            Short(ts)
+        ),
+    ))
 }
 
 impl FileActuators {
@@ -878,6 +939,9 @@ pub(super) fn to_toml(s: &Scenario) -> String {
                 out,
                 "kind = \"random\"\nperiod = {period:?}\nwidth_min = {min:?}\nwidth_max = {max:?}\nseed = {seed}"
             );
+        }
+        Schedule::Impulsive { period } => {
+            let _ = writeln!(out, "kind = \"impulsive\"\nperiod = {period:?}");
         }
     }
     let o = &s.options;
