@@ -19,6 +19,9 @@
 //! - [`settings`]: what is remembered between runs.
 //! - [`robot`]: the real-robot state: repairs, presets, the ideal-robot
 //!   comparison and the Monte Carlo band (computed in the background).
+//! - [`variant`]: the control-law variants (paper, continuous, intermittent
+//!   everywhere, event-triggered, sampled, impulsive) derived from and
+//!   written into the problem, and the event trigger's repair.
 
 pub mod app;
 pub mod atlas;
@@ -30,6 +33,7 @@ pub mod panels;
 pub mod present;
 pub mod robot;
 pub mod settings;
+pub mod variant;
 
 pub use app::{run, GuiOptions};
 pub use model::Model;

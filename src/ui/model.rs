@@ -499,9 +499,14 @@ pub fn clamp_width(width: f64, period: f64) -> f64 {
 /// Repairs a problem into one the model accepts: gains, ρ, T > 0, d ≠ 0,
 /// every Δ in (0, T), min ≤ max for random widths, finite initial pose and
 /// positive reference sizes, and the real-robot settings
-/// ([`super::robot::sanitize_robot`]). Values already valid are left untouched.
+/// ([`super::robot::sanitize_robot`]), and an event trigger that cannot fire
+/// without bound ([`super::variant::sanitize_trigger`]). Values already valid
+/// are left untouched.
 pub fn sanitize(problem: &mut Problem) {
     super::robot::sanitize_robot(problem);
+    if let Some(d) = &mut problem.digital {
+        super::variant::sanitize_trigger(&mut d.trigger);
+    }
     let c = &mut problem.controller;
     positive(&mut c.k1, POSITIVE_MIN);
     positive(&mut c.k2, POSITIVE_MIN);

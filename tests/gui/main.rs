@@ -8,3 +8,4 @@ mod common;
 
 mod gui;
 mod gui_robot;
+mod gui_variants;

@@ -16,7 +16,7 @@ use super::model::{
     SHIPPED, SPEED_RANGE, WIDTH_MIN_FRACTION,
 };
 use crate::render::{view_rects, Theme, ViewKind, ViewLayout};
-use crate::sim::{ControllerKind, Mode, Reference, Run, Schedule, SwitchingSet};
+use crate::sim::{Mode, Reference, Run, Schedule, SwitchingSet};
 
 mod menu;
 mod parameters;

@@ -1,6 +1,8 @@
 //! The parameter editors: controller, robot, schedule, reference.
 
 use super::*;
+use crate::sim::Trigger;
+use crate::ui::variant::{Variant, EPSILON_MIN, SIGMA_MAX, ZENO_NOTE};
 
 /// A labelled slider with typed entry; returns the new value when it changed.
 pub(super) fn slider(
@@ -35,14 +37,7 @@ pub(super) fn parameters_panel(ui: &mut Ui, model: &mut Model) {
     egui::CollapsingHeader::new("Controller")
         .default_open(true)
         .show(ui, |ui| {
-            ui.horizontal(|ui| {
-                let mut kind = p.controller.kind;
-                ui.selectable_value(&mut kind, ControllerKind::Intermittent, "intermittent");
-                ui.selectable_value(&mut kind, ControllerKind::Continuous, "continuous");
-                if kind != p.controller.kind {
-                    model.edit(|q| q.controller.kind = kind);
-                }
-            });
+            variant_editor(ui, model);
             ui.horizontal(|ui| {
                 ui.label("switching set");
                 let mut set = p.controller.set;
@@ -156,6 +151,77 @@ pub(super) fn parameters_panel(ui: &mut Ui, model: &mut Model) {
         .small()
         .weak(),
     );
+}
+
+/// The law: one choice among the [`Variant`]s (derived from the problem
+/// each frame), and the event trigger's σ, ε and min interval when chosen.
+fn variant_editor(ui: &mut Ui, model: &mut Model) {
+    let current = Variant::of(model.problem());
+    ui.horizontal_wrapped(|ui| {
+        ui.label("law");
+        for v in Variant::ALL {
+            let hover = format!("{} (key `{}`)", v.hint(), v.key());
+            let label = ui
+                .add_enabled(
+                    v.unavailable().is_none(),
+                    egui::Button::selectable(current == v, v.label()),
+                )
+                .on_hover_text(&hover)
+                .on_disabled_hover_text(&hover);
+            if label.clicked() && current != v {
+                model.edit(|q| {
+                    v.apply(q);
+                });
+            }
+        }
+    });
+    let Some(Trigger::Event {
+        sigma,
+        epsilon,
+        min_interval,
+    }) = model.problem().digital.map(|d| d.trigger)
+    else {
+        return;
+    };
+    let set = |model: &mut Model, f: &dyn Fn(&mut f64, &mut f64, &mut f64)| {
+        model.edit(|q| {
+            if let Some(Trigger::Event {
+                sigma,
+                epsilon,
+                min_interval,
+            }) = q.digital.as_mut().map(|d| &mut d.trigger)
+            {
+                f(sigma, epsilon, min_interval);
+            }
+        });
+    };
+    egui::Grid::new("event trigger")
+        .num_columns(2)
+        .show(ui, |ui| {
+            let hint = "relative threshold: an event when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε";
+            if let Some(v) = slider(ui, "σ", hint, sigma, 0.0..=SIGMA_MAX, "", false) {
+                set(model, &|s, _, _| *s = v);
+            }
+            let hint = "absolute threshold of the event trigger";
+            if let Some(v) = slider(ui, "ε", hint, epsilon, 0.0..=0.1, " m", true) {
+                set(model, &|_, e, _| *e = v);
+            }
+            let hint = "least time between two events";
+            if let Some(v) = slider(
+                ui,
+                "min interval",
+                hint,
+                min_interval,
+                0.0..=1.0,
+                " s",
+                false,
+            ) {
+                set(model, &|_, _, m| *m = v);
+            }
+        });
+    if min_interval == 0.0 && epsilon <= EPSILON_MIN {
+        ui.label(RichText::new(ZENO_NOTE).small().weak());
+    }
 }
 
 /// The start of the θ0 = 2 hint: the paper's example as its authors ran it.

@@ -10,6 +10,8 @@ use crate::sim::{Actuators, Digital, Saturation};
 use crate::ui::robot::{
     apply_preset, effective_limits, presets, DEFAULT_RUNS, DEFAULT_WHEELS, LIMIT_MIN, MAX_RUNS,
 };
+// The digital controller switched on from the editor: the GRITSbot's rate.
+use crate::ui::variant::DEFAULT_DIGITAL;
 
 /// A labelled slider like the other parameters', with six decimals: robot
 /// constants such as 0.4/0.11 rad/s are not multiples of 10⁻⁴, and egui's
@@ -37,16 +39,6 @@ fn slider(
     ui.end_row();
     (response.changed() && (v - value).abs() > 1e-6).then_some(v)
 }
-
-/// The digital controller switched on from the editor: the GRITSbot's rate.
-const DEFAULT_DIGITAL: Digital = Digital {
-    sample_period: 0.033,
-    delay: 0.0,
-    noise_position: 0.0,
-    noise_heading: 0.0,
-    seed: 1,
-    trigger: crate::sim::Trigger::Periodic,
-};
 
 /// The Robot section of the parameters panel.
 pub(super) fn robot_panel(ui: &mut Ui, model: &mut Model) {
