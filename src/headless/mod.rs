@@ -14,7 +14,7 @@ use crate::render::encode::{
 };
 use crate::render::{
     FrameState, Mode as RenderMode, OffscreenRenderer, PredictedPath, RenderError, RgbaImage,
-    SceneInput, SwitchSet, Theme, TrailSample, ViewLayout,
+    SceneInput, SwitchSet, Theme, TrailSample, UpdateMarker, ViewLayout,
 };
 pub mod atlas;
 
@@ -155,7 +155,7 @@ impl OutputKind {
 /// Converts a simulation run into the renderer's plain input.
 pub fn scene_input(scenario: &Scenario, run: &Run) -> SceneInput {
     let samples = run.samples.iter().map(trail_sample).collect();
-    scene_from(scenario, samples)
+    scene_from(scenario, samples, &run.update_times)
 }
 
 /// What the renderer keeps of a simulation sample.
@@ -192,8 +192,9 @@ impl crate::sim::SampleSink for TrailSink {
     }
 }
 
-/// The scene of `scenario` with these samples; the predicted path is their N.
-fn scene_from(scenario: &Scenario, samples: Vec<TrailSample>) -> SceneInput {
+/// The scene of `scenario` with these samples, the run's update instants
+/// marked on N's trail; the predicted path is their N.
+fn scene_from(scenario: &Scenario, samples: Vec<TrailSample>, update_times: &[f64]) -> SceneInput {
     let p = &scenario.problem;
     let reference_path = p
         .reference
@@ -202,7 +203,6 @@ fn scene_from(scenario: &Scenario, samples: Vec<TrailSample>) -> SceneInput {
         .map(|q| q.to_array())
         .collect();
     SceneInput {
-        samples,
         reference_path,
         predicted: Some(PredictedPath::SamplesN),
         predicted_label: None,
@@ -215,6 +215,8 @@ fn scene_from(scenario: &Scenario, samples: Vec<TrailSample>) -> SceneInput {
         robot_width: p.robot.width,
         extra_paths: Vec::new(),
         title: Some(scenario.name.clone()),
+        update_markers: UpdateMarker::on_trail(&samples, update_times),
+        samples,
     }
 }
 
@@ -568,8 +570,8 @@ impl SceneFrames {
         let mut options = scenario.options.clone();
         options.sample_dt = sample_dt;
         let mut sink = TrailSink::default();
-        simulate_into(&scenario.problem, &options, &mut sink)?;
-        let scene = scene_from(scenario, sink.samples);
+        let run = simulate_into(&scenario.problem, &options, &mut sink)?;
+        let scene = scene_from(scenario, sink.samples, &run.update_times);
         let frame = FrameState::fit(&scene, job.size, job.view, 0);
         let n_samples = scene.samples.len();
         // The renderer takes the scene over: no second copy of the samples.

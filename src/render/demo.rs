@@ -148,5 +148,6 @@ fn simulate(params: &DemoParams, continuous: bool) -> SceneInput {
         robot_width: None,
         extra_paths: Vec::new(),
         title: Some("synthetic demo: circle, intermittent control".into()),
+        update_markers: Vec::new(),
     }
 }

@@ -74,7 +74,8 @@ pub use heatmap::{
 pub use offscreen::{Headless, OffscreenRenderer, OffscreenTarget, RgbaImage};
 pub use renderer::{LinePath, Renderer};
 pub use scene::{
-    Mode, PredictedPath, PredictedPoints, SceneInput, SwitchSet, TrailSample, ViewLayout,
+    Mode, PredictedPath, PredictedPoints, SceneInput, SwitchSet, TrailSample, UpdateMarker,
+    ViewLayout,
 };
 pub use theme::{Rgba, Theme};
 

@@ -152,6 +152,55 @@ pub struct SceneInput {
     pub extra_paths: Vec<Vec<[f64; 2]>>,
     /// Optional title shown above the world view (e.g. the scenario name).
     pub title: Option<String>,
+    /// Instants of discrete updates (event triggers, impulses) as dots on
+    /// N's trail, in increasing time, drawn up to the current sample; empty:
+    /// nothing is drawn.
+    pub update_markers: Vec<UpdateMarker>,
+}
+
+/// A dot on N's trail where the controller made a discrete update.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateMarker {
+    /// The update's instant (s).
+    pub t: f64,
+    /// Where N was then, world frame.
+    pub n: [f64; 2],
+}
+
+impl UpdateMarker {
+    /// Markers at `times` (increasing) on the N path of `samples` (increasing
+    /// in `t`), N interpolated linearly between samples; instants outside
+    /// the samples' span are left out.
+    ///
+    /// ```
+    /// use intertrack::render::{TrailSample, UpdateMarker};
+    /// let s = |t: f64, x: f64| TrailSample { t, n: [x, 0.0], ..Default::default() };
+    /// let marks = UpdateMarker::on_trail(&[s(0.0, 0.0), s(1.0, 2.0)], &[0.25, 3.0]);
+    /// assert_eq!(marks, [UpdateMarker { t: 0.25, n: [0.5, 0.0] }]);
+    /// ```
+    pub fn on_trail(samples: &[TrailSample], times: &[f64]) -> Vec<UpdateMarker> {
+        let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+            return Vec::new();
+        };
+        times
+            .iter()
+            .filter(|&&t| t >= first.t && t <= last.t)
+            .map(|&t| {
+                let i = samples
+                    .partition_point(|s| s.t <= t)
+                    .clamp(1, samples.len());
+                let a = &samples[i - 1];
+                let b = samples.get(i).unwrap_or(a);
+                let span = b.t - a.t;
+                let f = if span > 0.0 { (t - a.t) / span } else { 0.0 };
+                let lerp = |k: usize| a.n[k] + f * (b.n[k] - a.n[k]);
+                UpdateMarker {
+                    t,
+                    n: [lerp(0), lerp(1)],
+                }
+            })
+            .collect()
+    }
 }
 
 impl SceneInput {

@@ -546,6 +546,47 @@ fn extra_paths_are_drawn_up_to_the_current_sample() {
     );
 }
 
+/// Update instants are dots on N's trail in the world view, drawn up to
+/// the current sample only; with none the frame is the same bytes.
+#[test]
+fn update_markers_are_dots_on_n_up_to_the_current_sample() {
+    use intertrack::render::UpdateMarker;
+    let mut scene = demo_scene(&DemoParams::default());
+    let n = scene.samples.len();
+    let (w, h) = (480, 270);
+    let render = |scene: &SceneInput, sample: usize| {
+        let mut off = offscreen(scene, w, h);
+        let mut frame = FrameState::fit(scene, [w, h], ViewLayout::World, sample);
+        frame.show_legend = false;
+        off.render(&frame).expect("render")
+    };
+    let differ = |a: &RgbaImage, b: &RgbaImage| {
+        a.pixels
+            .chunks(4)
+            .zip(b.pixels.chunks(4))
+            .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 24))
+            .count()
+    };
+    let (early, last) = (n / 4, n - 1);
+    let without_last = render(&scene, last);
+    let without_early = render(&scene, early);
+    // Ten instants over the second half of the run.
+    let times: Vec<f64> = (0..10)
+        .map(|k| scene.samples[n / 2 + k * (n / 2 - 1) / 10].t + 1e-3)
+        .collect();
+    scene.update_markers = UpdateMarker::on_trail(&scene.samples, &times);
+    assert_eq!(scene.update_markers.len(), 10);
+    let dots = differ(&without_last, &render(&scene, last));
+    assert!(dots > 30, "the dots drew {dots} pixels");
+    let before_any = render(&scene, early);
+    assert_eq!(
+        before_any.pixels, without_early.pixels,
+        "no dot before its instant"
+    );
+    scene.update_markers.clear();
+    assert_eq!(render(&scene, last).pixels, without_last.pixels);
+}
+
 /// The views' backgrounds (clear, grid, reference, predicted path) are
 /// copied from a layer while they repeat. Every frame must be the same
 /// bytes as drawing everything, whether the frame draws directly (first

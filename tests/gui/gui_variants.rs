@@ -1,7 +1,8 @@
 //! The Controller section's law selector under egui_kittest: clicking a
 //! variant writes its fields into the problem (and the selector follows the
 //! problem), and the event trigger's sliders edit σ, ε and the min interval
-//! within the repair rules.
+//! within the repair rules; the run's update instants are marked on the
+//! timeline and on N's trail.
 
 use crate::common::kittest::drag;
 use egui::accesskit::Role;
@@ -171,4 +172,34 @@ fn the_event_sliders_edit_the_trigger_and_refuse_zeno() {
     let (_, epsilon, _) = event(&h);
     assert_eq!(epsilon, 0.0);
     assert!(h.query_by_label(ZENO_NOTE).is_none());
+}
+
+/// Update instants (set by hand here: no integrator reports them yet) are
+/// ticks on the timeline with their legend, and dots on N's trail in the
+/// scene the app and `render` draw.
+#[test]
+fn update_instants_are_marked_on_the_timeline_and_the_trail() {
+    let mut h = harness(Model::new(Scenario::paper()));
+    h.run_steps(2);
+    assert!(h.query_by_label_contains("update instants").is_none());
+    let model = h.state_mut();
+    let run = model.run.as_mut().expect("a run");
+    run.update_times = vec![1.0, 2.5, 4.0];
+    let run = run.clone();
+    h.run_steps(2);
+    assert!(
+        h.query_by_label_contains("update instants (3,").is_some(),
+        "the timeline's legend counts the ticks"
+    );
+    let scene = intertrack::headless::scene_input(&h.state().scenario, &run);
+    let at = |t: f64| {
+        let s = run
+            .samples
+            .iter()
+            .find(|s| (s.t - t).abs() < 1e-9)
+            .expect("a sample at t");
+        s.n.to_array()
+    };
+    let marked: Vec<(f64, [f64; 2])> = scene.update_markers.iter().map(|m| (m.t, m.n)).collect();
+    assert_eq!(marked, [(1.0, at(1.0)), (2.5, at(2.5)), (4.0, at(4.0))]);
 }

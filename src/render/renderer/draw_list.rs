@@ -129,6 +129,8 @@ mod width {
     pub const SET: f32 = 1.5;
     pub const ROBOT: f32 = 1.5;
     pub const REST: f32 = 5.0;
+    /// Diameter of an update instant's dot on N's trail.
+    pub const UPDATE: f32 = 4.0;
     /// Edge of a fill with no outline of its own.
     pub const FILL_EDGE: f32 = 0.75;
 }
@@ -447,6 +449,7 @@ impl DrawBuilder<'_> {
         u.use_palette = 1;
         let n = scene.rests.instances(upto);
         self.push(view, Source::Rests, false, 0, n, u);
+        self.update_markers(view, rect, scene, s.t, clip_from_world);
 
         // Rigid link M → N, with M, N and P marked.
         let (m, n, p) = (rel(s.m), rel(s.n), rel(s.p));
@@ -499,6 +502,34 @@ impl DrawBuilder<'_> {
             6.0,
         );
         self.marker(view, rect, clip_from_world, [p.x, p.y], theme.p_marker, 2.5);
+    }
+
+    /// The update instants up to time `t_now` as dots on N's trail, in one
+    /// draw: each dot a zero-length segment, the pen lifted between dots.
+    /// No markers, no draw.
+    fn update_markers(
+        &mut self,
+        view: usize,
+        rect: &ViewRect,
+        scene: &GpuScene,
+        t_now: f64,
+        clip_from_world: Mat4,
+    ) {
+        let markers = &scene.input.update_markers;
+        let shown = markers.partition_point(|m| m.t <= t_now);
+        let origin = scene.origin;
+        let points = markers[..shown].iter().flat_map(|m| {
+            let q = [(m.n[0] - origin.x) as f32, (m.n[1] - origin.y) as f32];
+            [LinePoint::new(q, 0), LinePoint::pen_up(q)]
+        });
+        self.scratch_lines(
+            view,
+            rect,
+            clip_from_world,
+            self.theme.text,
+            width::UPDATE,
+            points,
+        );
     }
 
     pub(super) fn phase_view(

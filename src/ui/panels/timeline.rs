@@ -77,6 +77,15 @@ pub(super) fn mode_strip(ui: &mut Ui, model: &mut Model) {
             start = i;
         }
     }
+    // Discrete updates (event triggers, impulses): ticks on the strip's top half.
+    let ink = ui.visuals().text_color();
+    for &t in &run.update_times {
+        let x = x_of(t);
+        painter.line_segment(
+            [Pos2::new(x, rect.top()), Pos2::new(x, rect.center().y)],
+            Stroke::new(1.0, ink),
+        );
+    }
     let cx = x_of(model.clock.t);
     painter.line_segment(
         [Pos2::new(cx, rect.top()), Pos2::new(cx, rect.bottom())],
@@ -93,7 +102,18 @@ pub(super) fn mode_strip(ui: &mut Ui, model: &mut Model) {
             ui.painter().rect_filled(r, 2.0, colors[mode.index()]);
             ui.label(RichText::new(mode.as_str()).small());
         }
+        if !run.update_times.is_empty() {
+            let (r, _) = ui.allocate_exact_size(Vec2::new(4.0, 10.0), Sense::hover());
+            ui.painter()
+                .line_segment([r.center_top(), r.center_bottom()], Stroke::new(1.0, ink));
+            ui.label(RichText::new(update_label(run.update_times.len())).small());
+        }
     });
+}
+
+/// The legend of the update ticks (and of the dots on N's trail).
+fn update_label(count: usize) -> String {
+    format!("update instants ({count}, • on N's trail)")
 }
 
 pub(super) fn plots(ui: &mut Ui, model: &mut Model) {
