@@ -17,7 +17,7 @@
 //! - [`ui`]: the interactive tuning app (sim, scenario, render, headless);
 //! - [`cli`]: the command-line front end (all of the above).
 
-pub use intertrack_core::{atlas, jobs, montecarlo, output, scenario, sim};
+pub use intertrack_core::{atlas, compare, jobs, montecarlo, output, scenario, sim};
 
 pub mod cli;
 pub mod headless;

@@ -1,17 +1,22 @@
 //! The control-law variants of the resource comparison as the Controller
 //! section offers them, as plain Rust: which variant a [`Problem`] is (derived
 //! from its fields, never stored beside them), what choosing one writes into
-//! the problem, and the repair of the event trigger's parameters.
+//! the problem, and the repair of the event trigger's parameters. The laws
+//! are those of `intertrack compare` ([`crate::compare::Builtin`]):
 //!
-//! | variant | key | controller | digital |
-//! |---|---|---|---|
-//! | paper | `paper` | intermittent, (3.1) inside Ωρ | none, or periodic |
-//! | continuous | `continuous` | continuous (3.1) | none |
-//! | intermittent everywhere | `intermittent` | intermittent, (3.2)'s windows inside Ωρ too | none, or periodic |
-//! | event-triggered | `event` | continuous (3.1) | trigger `event` (σ, ε, min interval) |
-//! | sampled | `sampled` | continuous (3.1) | trigger `periodic` |
-//! | impulsive | `impulsive` | — | needs `Schedule::Impulsive` |
+//! | variant | controller | digital |
+//! |---|---|---|
+//! | paper | intermittent, (3.1) inside Ωρ | none |
+//! | continuous | continuous (3.1) | none, or periodic |
+//! | intermittent everywhere | intermittent, (3.2)'s windows inside Ωρ too | none, or periodic |
+//! | event-triggered | the paper's law | trigger `event` (σ, ε, min interval) |
+//! | sampled | the paper's law | trigger `periodic` |
+//! | impulsive | — | needs `Schedule::Impulsive` |
+//!
+//! The comparison runs every variant on a digital controller; the paper's
+//! law on one is what the selector calls *sampled*.
 
+use crate::compare::Builtin;
 use crate::sim::{ControllerKind, Digital, InsideLaw, Problem, Trigger};
 
 /// σ of the event trigger when it is switched on.
@@ -53,15 +58,15 @@ pub const DEFAULT_EVENT: Trigger = Trigger::Event {
 /// A control-law variant of the resource comparison.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Variant {
-    /// The paper's law: (3.2) outside Ωρ, (3.1) inside.
+    /// The paper's law: (3.2) outside Ωρ, (3.1) inside, in continuous time.
     Paper,
-    /// The continuous baseline (3.1) in continuous time.
+    /// The continuous baseline (3.1).
     Continuous,
     /// (3.2)'s windows inside Ωρ as well.
     IntermittentEverywhere,
-    /// (3.1) on a digital controller that sends a command on events.
+    /// The paper's law on a digital controller that sends a command on events.
     EventTriggered,
-    /// (3.1) on a digital controller that sends a command every Ts.
+    /// The paper's law on a digital controller that sends a command every Ts.
     Sampled,
     /// Impulses once per period (not available yet: see [`IMPULSIVE_PENDING`]).
     Impulsive,
@@ -78,16 +83,33 @@ impl Variant {
         Variant::Impulsive,
     ];
 
-    /// The short key (as `intertrack compare` names the variant).
-    pub fn key(self) -> &'static str {
+    /// The law of `intertrack compare` this variant is.
+    pub fn builtin(self) -> Builtin {
         match self {
-            Variant::Paper => "paper",
-            Variant::Continuous => "continuous",
-            Variant::IntermittentEverywhere => "intermittent",
-            Variant::EventTriggered => "event",
-            Variant::Sampled => "sampled",
-            Variant::Impulsive => "impulsive",
+            Variant::Paper => Builtin::Paper,
+            Variant::Continuous => Builtin::Continuous,
+            Variant::IntermittentEverywhere => Builtin::IntermittentEverywhere,
+            Variant::EventTriggered => Builtin::Event,
+            Variant::Sampled => Builtin::Sampled,
+            Variant::Impulsive => Builtin::Impulsive,
         }
+    }
+
+    /// The variant of a law of `intertrack compare`.
+    pub fn of_builtin(builtin: Builtin) -> Variant {
+        match builtin {
+            Builtin::Paper => Variant::Paper,
+            Builtin::Continuous => Variant::Continuous,
+            Builtin::IntermittentEverywhere => Variant::IntermittentEverywhere,
+            Builtin::Event => Variant::EventTriggered,
+            Builtin::Sampled => Variant::Sampled,
+            Builtin::Impulsive => Variant::Impulsive,
+        }
+    }
+
+    /// The key: the name `intertrack compare --variant` takes.
+    pub fn key(self) -> &'static str {
+        self.builtin().name()
     }
 
     /// The name on the selector.
@@ -105,15 +127,19 @@ impl Variant {
     /// What the variant is, for the selector's hover text.
     pub fn hint(self) -> &'static str {
         match self {
-            Variant::Paper => "the paper's law: (3.2)'s windows outside Ωρ, (3.1) inside",
-            Variant::Continuous => "the continuous law (3.1) everywhere, in continuous time",
+            Variant::Paper => {
+                "the paper's law: (3.2)'s windows outside Ωρ, (3.1) inside, in continuous time"
+            }
+            Variant::Continuous => "the continuous law (3.1) everywhere",
             Variant::IntermittentEverywhere => {
                 "(3.2)'s windows inside Ωρ too: the error converges to a bound, not to 0"
             }
             Variant::EventTriggered => {
-                "(3.1) on a digital controller that sends a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε"
+                "the paper's law on a digital controller that sends a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε"
             }
-            Variant::Sampled => "(3.1) on a digital controller that sends a command every Ts",
+            Variant::Sampled => {
+                "the paper's law on a digital controller that sends a command every Ts"
+            }
             Variant::Impulsive => IMPULSIVE_PENDING,
         }
     }
@@ -131,51 +157,54 @@ impl Variant {
         let c = &problem.controller;
         match (c.kind, c.inside, problem.digital.map(|d| d.trigger)) {
             (_, _, Some(Trigger::Event { .. })) => Variant::EventTriggered,
-            (ControllerKind::Continuous, _, Some(Trigger::Periodic)) => Variant::Sampled,
-            (ControllerKind::Continuous, _, None) => Variant::Continuous,
+            (ControllerKind::Continuous, _, _) => Variant::Continuous,
             (ControllerKind::Intermittent, InsideLaw::Intermittent, _) => {
                 Variant::IntermittentEverywhere
             }
-            (ControllerKind::Intermittent, InsideLaw::Continuous, _) => Variant::Paper,
+            (ControllerKind::Intermittent, InsideLaw::Continuous, Some(Trigger::Periodic)) => {
+                Variant::Sampled
+            }
+            (ControllerKind::Intermittent, InsideLaw::Continuous, None) => Variant::Paper,
         }
     }
 
     /// Writes the variant into `problem`: the controller's kind and inside
     /// law and the digital controller's presence and trigger. Gains, ρ, the
-    /// schedule, Ts, τ and noise stay; a digital controller switched on is
-    /// [`DEFAULT_DIGITAL`], an event trigger switched on [`DEFAULT_EVENT`]
-    /// (one already there keeps its σ, ε and min interval). Returns `false`
-    /// (and changes nothing) for a variant that is [`Variant::unavailable`].
+    /// schedule, Ts, τ and noise stay (*paper* removes the digital
+    /// controller); a digital controller switched on is [`DEFAULT_DIGITAL`],
+    /// an event trigger switched on [`DEFAULT_EVENT`] (one already there
+    /// keeps its σ, ε and min interval). Returns `false` (and changes
+    /// nothing) for a variant that is [`Variant::unavailable`].
     pub fn apply(self, problem: &mut Problem) -> bool {
         let c = &mut problem.controller;
+        let (kind, inside) = match self {
+            Variant::Continuous => (ControllerKind::Continuous, InsideLaw::Continuous),
+            Variant::IntermittentEverywhere => {
+                (ControllerKind::Intermittent, InsideLaw::Intermittent)
+            }
+            Variant::Paper | Variant::EventTriggered | Variant::Sampled => {
+                (ControllerKind::Intermittent, InsideLaw::Continuous)
+            }
+            Variant::Impulsive => return false,
+        };
+        c.kind = kind;
+        c.inside = inside;
         match self {
-            Variant::Paper | Variant::IntermittentEverywhere => {
-                c.kind = ControllerKind::Intermittent;
-                c.inside = if self == Variant::Paper {
-                    InsideLaw::Continuous
-                } else {
-                    InsideLaw::Intermittent
-                };
+            Variant::Paper => problem.digital = None,
+            Variant::EventTriggered => {
+                let d = problem.digital.get_or_insert(DEFAULT_DIGITAL);
+                if d.trigger == Trigger::Periodic {
+                    d.trigger = DEFAULT_EVENT;
+                }
+            }
+            Variant::Sampled => {
+                problem.digital.get_or_insert(DEFAULT_DIGITAL).trigger = Trigger::Periodic
+            }
+            _ => {
                 if let Some(d) = &mut problem.digital {
                     d.trigger = Trigger::Periodic;
                 }
             }
-            Variant::Continuous => {
-                c.kind = ControllerKind::Continuous;
-                c.inside = InsideLaw::Continuous;
-                problem.digital = None;
-            }
-            Variant::EventTriggered | Variant::Sampled => {
-                c.kind = ControllerKind::Continuous;
-                c.inside = InsideLaw::Continuous;
-                let d = problem.digital.get_or_insert(DEFAULT_DIGITAL);
-                d.trigger = match (self, d.trigger) {
-                    (Variant::Sampled, _) => Trigger::Periodic,
-                    (_, kept @ Trigger::Event { .. }) => kept,
-                    (_, Trigger::Periodic) => DEFAULT_EVENT,
-                };
-            }
-            Variant::Impulsive => return false,
         }
         true
     }
@@ -232,6 +261,9 @@ mod tests {
             }
         }
         assert_eq!(Variant::of(&Scenario::paper().problem), Variant::Paper);
+        for b in Builtin::ALL {
+            assert_eq!(Variant::of_builtin(b).builtin(), b);
+        }
     }
 
     #[test]
@@ -253,9 +285,9 @@ mod tests {
         Variant::Sampled.apply(&mut p);
         let d = p.digital.expect("sampled is digital");
         assert_eq!((d.trigger, d.sample_period), (Trigger::Periodic, 0.01));
-        Variant::Paper.apply(&mut p);
-        assert_eq!(p.digital.map(|d| d.sample_period), Some(0.01));
         Variant::Continuous.apply(&mut p);
+        assert_eq!(p.digital.map(|d| d.sample_period), Some(0.01));
+        Variant::Paper.apply(&mut p);
         assert_eq!(p.digital, None);
     }
 

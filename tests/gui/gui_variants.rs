@@ -59,12 +59,13 @@ fn clicking_each_variant_sets_the_problems_fields() {
 
     click_variant(&mut h, Variant::Sampled);
     let p = h.state().problem();
-    assert_eq!(p.controller.kind, ControllerKind::Continuous);
+    assert_eq!(p.controller.kind, ControllerKind::Intermittent);
+    assert_eq!(p.controller.inside, InsideLaw::Continuous);
     assert_eq!(p.digital, Some(DEFAULT_DIGITAL));
 
     click_variant(&mut h, Variant::EventTriggered);
     let p = h.state().problem();
-    assert_eq!(p.controller.kind, ControllerKind::Continuous);
+    assert_eq!(p.controller.kind, ControllerKind::Intermittent);
     assert_eq!(trigger(h.state()), Some(DEFAULT_EVENT));
     let ts = p.digital.map(|d| d.sample_period);
     assert_eq!(ts, Some(DEFAULT_DIGITAL.sample_period), "Ts stays");
@@ -75,11 +76,21 @@ fn clicking_each_variant_sets_the_problems_fields() {
     assert_eq!(p.controller.inside, InsideLaw::Intermittent);
     assert_eq!(trigger(h.state()), Some(Trigger::Periodic));
 
+    click_variant(&mut h, Variant::Continuous);
+    let p = h.state().problem();
+    assert_eq!(p.controller.kind, ControllerKind::Continuous);
+    assert_eq!(p.controller.inside, InsideLaw::Continuous);
+    assert_eq!(
+        trigger(h.state()),
+        Some(Trigger::Periodic),
+        "the digital stays"
+    );
+
     click_variant(&mut h, Variant::Paper);
     let p = h.state().problem();
     assert_eq!(p.controller.kind, ControllerKind::Intermittent);
     assert_eq!(p.controller.inside, InsideLaw::Continuous);
-    assert_eq!(trigger(h.state()), Some(Trigger::Periodic));
+    assert_eq!(p.digital, None);
 
     // Impulsive waits for its schedule: disabled, a click changes nothing,
     // and its hover text says why (after egui's tooltip delay).
@@ -105,9 +116,12 @@ fn the_selector_follows_the_problem() {
     h.run_steps(2);
     assert!(selected(&h, Variant::Continuous));
     assert!(!selected(&h, Variant::Paper));
-    h.state_mut().edit(|p| p.digital = Some(DEFAULT_DIGITAL));
+    h.state_mut().edit(|p| {
+        p.controller.kind = ControllerKind::Intermittent;
+        p.digital = Some(DEFAULT_DIGITAL);
+    });
     h.run_steps(2);
-    assert!(selected(&h, Variant::Sampled));
+    assert!(selected(&h, Variant::Sampled), "the paper's law, sampled");
     assert!(!selected(&h, Variant::Continuous));
 }
 
