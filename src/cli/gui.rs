@@ -34,6 +34,9 @@ pub(super) struct GuiArgs {
     /// Open the Atlas panel at start (period × duty around the scenario's values).
     #[arg(long)]
     pub(super) atlas: bool,
+    /// Open the Compare window at start (every control-law variant on the scenario).
+    #[arg(long)]
+    pub(super) compare: bool,
 }
 
 pub(super) fn run_gui(args: &GuiArgs) -> Result<(), Failure> {
@@ -78,6 +81,7 @@ pub(super) fn run_gui(args: &GuiArgs) -> Result<(), Failure> {
             crate::ui::settings::Settings::default_path()
         },
         atlas: args.atlas,
+        compare: args.compare,
     };
     crate::ui::run(options).map_err(|e| match e {
         crate::ui::UiError::NoDisplay(_) | crate::ui::UiError::Gpu(_) => {

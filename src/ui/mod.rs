@@ -9,6 +9,9 @@
 //!   offscreen texture shown in the central panel.
 //! - [`atlas`]: the Atlas panel — a parameter sweep filled on background
 //!   threads, drawn by [`crate::render::HeatmapRenderer`] into a texture.
+//! - [`compare`]: the Compare window — every control-law variant of
+//!   `intertrack compare` on the scenario, run on background threads, and
+//!   their Pareto plot (egui_plot); a click loads a variant.
 //! - [`capture`]: offscreen targets and readback (screenshots, recordings).
 //! - [`canvas`]: the window's egui drawn into a texture that keeps its
 //!   pixels, copied to the surface; a frame redraws only what changed.
@@ -27,6 +30,7 @@ pub mod app;
 pub mod atlas;
 pub mod canvas;
 pub mod capture;
+pub mod compare;
 pub mod damage;
 pub mod model;
 pub mod panels;

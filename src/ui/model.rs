@@ -255,6 +255,8 @@ pub struct Model {
     pub robot: super::robot::RobotStudy,
     /// The Atlas panel (its sweep runs on background threads while open).
     pub atlas: super::atlas::AtlasState,
+    /// The Compare window (its runs on background threads).
+    pub compare: super::compare::CompareState,
 }
 
 impl Model {
@@ -281,6 +283,7 @@ impl Model {
             recording: None,
             robot: super::robot::RobotStudy::new(),
             atlas: Default::default(),
+            compare: Default::default(),
         };
         model.resimulate();
         model

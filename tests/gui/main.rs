@@ -7,5 +7,6 @@
 mod common;
 
 mod gui;
+mod gui_compare;
 mod gui_robot;
 mod gui_variants;

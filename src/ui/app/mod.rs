@@ -44,6 +44,8 @@ pub struct GuiOptions {
     pub settings_path: Option<PathBuf>,
     /// Open the Atlas panel at start (around the scenario's values).
     pub atlas: bool,
+    /// Open the Compare window at start.
+    pub compare: bool,
 }
 
 /// Opens the window and runs until it is closed.
@@ -150,6 +152,10 @@ impl App {
         if options.atlas {
             let scenario = model.scenario.clone();
             model.atlas.open_around(&scenario);
+        }
+        if options.compare {
+            let (scenario, revision) = (model.scenario.clone(), model.revision);
+            model.compare.open_for(&scenario, revision);
         }
         let now = Instant::now();
         App {

@@ -64,6 +64,22 @@ pub(super) fn top_bar(ui: &mut Ui, model: &mut Model, out: &mut UiOutput) {
                 model.atlas.cancel();
             }
         }
+        let mut compare = model.compare.open;
+        if ui
+            .toggle_value(&mut compare, "Compare")
+            .on_hover_text(
+                "every control-law variant on this scenario: the Pareto plot of resource against error",
+            )
+            .clicked()
+        {
+            if compare {
+                let (scenario, revision) = (model.scenario.clone(), model.revision);
+                model.compare.open_for(&scenario, revision);
+            } else {
+                model.compare.open = false;
+                model.compare.cancel();
+            }
+        }
         ui.menu_button("Capture", |ui| {
             if ui.button("Screenshot of the scene").clicked() {
                 out.actions.push(Action::ScreenshotScene(PathBuf::from(

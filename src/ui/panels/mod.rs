@@ -11,6 +11,7 @@ use glam::DVec2;
 
 use super::atlas::view::atlas_window;
 pub use super::atlas::view::AtlasImage;
+use super::compare::view::compare_window;
 use super::model::{
     decay_envelope, skip_zero, theorem_text, Model, SceneDrag, Tone, D_MIN_ABS, POSITIVE_MIN,
     SHIPPED, SPEED_RANGE, WIDTH_MIN_FRACTION,
@@ -110,6 +111,9 @@ pub fn show_with_atlas(
     }
     if model.atlas.open {
         out.atlas_size_px = atlas_window(ui.ctx(), model, atlas);
+    }
+    if model.compare.open {
+        compare_window(ui.ctx(), model);
     }
     handle_keys(ui, model, &mut out);
     handle_dropped_files(ui, model);
