@@ -155,6 +155,8 @@ impl Variant {
     /// The variant `problem` is.
     pub fn of(problem: &Problem) -> Variant {
         let c = &problem.controller;
+        // With Schedule::Impulsive merged, its arm goes first:
+        // `_ if matches!(problem.schedule, Schedule::Impulsive { .. }) => Variant::Impulsive,`
         match (c.kind, c.inside, problem.digital.map(|d| d.trigger)) {
             (_, _, Some(Trigger::Event { .. })) => Variant::EventTriggered,
             (ControllerKind::Continuous, _, _) => Variant::Continuous,
@@ -185,6 +187,8 @@ impl Variant {
             Variant::Paper | Variant::EventTriggered | Variant::Sampled => {
                 (ControllerKind::Intermittent, InsideLaw::Continuous)
             }
+            // With Schedule::Impulsive merged: set the schedule here (and
+            // drop the arm of `unavailable`).
             Variant::Impulsive => return false,
         };
         c.kind = kind;
