@@ -9,6 +9,9 @@
 //!   offscreen texture shown in the central panel.
 //! - [`atlas`]: the Atlas panel — a parameter sweep filled on background
 //!   threads, drawn by [`crate::render::HeatmapRenderer`] into a texture.
+//! - [`compare`]: the Compare window — every control-law variant of
+//!   `intertrack compare` on the scenario, run on background threads, and
+//!   their Pareto plot (egui_plot); a click loads a variant.
 //! - [`capture`]: offscreen targets and readback (screenshots, recordings).
 //! - [`canvas`]: the window's egui drawn into a texture that keeps its
 //!   pixels, copied to the surface; a frame redraws only what changed.
@@ -19,17 +22,22 @@
 //! - [`settings`]: what is remembered between runs.
 //! - [`robot`]: the real-robot state: repairs, presets, the ideal-robot
 //!   comparison and the Monte Carlo band (computed in the background).
+//! - [`variant`]: the control-law variants (paper, continuous, intermittent
+//!   everywhere, event-triggered, sampled, impulsive) derived from and
+//!   written into the problem, and the event trigger's repair.
 
 pub mod app;
 pub mod atlas;
 pub mod canvas;
 pub mod capture;
+pub mod compare;
 pub mod damage;
 pub mod model;
 pub mod panels;
 pub mod present;
 pub mod robot;
 pub mod settings;
+pub mod variant;
 
 pub use app::{run, GuiOptions};
 pub use model::Model;
