@@ -11,13 +11,13 @@
 //! | intermittent everywhere | intermittent, (3.2)'s windows inside Ωρ too | none, or periodic |
 //! | event-triggered | the paper's law | trigger `event` (σ, ε, min interval) |
 //! | sampled | the paper's law | trigger `periodic` |
-//! | impulsive | — | needs `Schedule::Impulsive` |
+//! | impulsive | the paper's law, schedule `impulsive` (Δ → 0, Remark 1) | none, or periodic |
 //!
 //! The comparison runs every variant on a digital controller; the paper's
 //! law on one is what the selector calls *sampled*.
 
 use crate::compare::Builtin;
-use crate::sim::{ControllerKind, Digital, InsideLaw, Problem, Trigger};
+use crate::sim::{ControllerKind, Digital, InsideLaw, Problem, Schedule, Trigger};
 
 /// σ of the event trigger when it is switched on.
 pub const DEFAULT_SIGMA: f64 = 0.1;
@@ -34,8 +34,9 @@ pub const EPSILON_MIN: f64 = 1e-4;
 /// Why ε cannot go below [`EPSILON_MIN`] (shown beside the ε slider).
 pub const ZENO_NOTE: &str =
     "ε ≥ 1e-4 m while the min interval is 0: with neither, nothing bounds how often events fire (Zeno)";
-/// Why the impulsive variant cannot be chosen yet.
-pub const IMPULSIVE_PENDING: &str = "needs Schedule::Impulsive (merging)";
+/// Δ/T of the periodic schedule a variant restores when it leaves the
+/// impulsive one: the paper's 0.07/0.1.
+pub const RESTORED_DUTY: f64 = 0.7;
 
 /// The digital controller a variant switches on when the problem has none:
 /// the GRITSbot's rate, no delay, no noise.
@@ -68,7 +69,8 @@ pub enum Variant {
     EventTriggered,
     /// The paper's law on a digital controller that sends a command every Ts.
     Sampled,
-    /// Impulses once per period (not available yet: see [`IMPULSIVE_PENDING`]).
+    /// The impulsive limit Δ → 0 of the paper's Remark 1: a jump of the pose
+    /// at each kT outside Ωρ.
     Impulsive,
 }
 
@@ -140,23 +142,18 @@ impl Variant {
             Variant::Sampled => {
                 "the paper's law on a digital controller that sends a command every Ts"
             }
-            Variant::Impulsive => IMPULSIVE_PENDING,
-        }
-    }
-
-    /// Why the variant cannot be chosen, or `None` when it can.
-    pub fn unavailable(self) -> Option<&'static str> {
-        match self {
-            Variant::Impulsive => Some(IMPULSIVE_PENDING),
-            _ => None,
+            Variant::Impulsive => {
+                "Remark 1's limit Δ → 0: outside Ωρ the pose jumps at each kT and the robot stands between; (3.1) inside"
+            }
         }
     }
 
     /// The variant `problem` is.
     pub fn of(problem: &Problem) -> Variant {
         let c = &problem.controller;
-        // With Schedule::Impulsive merged, its arm goes first:
-        // `_ if matches!(problem.schedule, Schedule::Impulsive { .. }) => Variant::Impulsive,`
+        if matches!(problem.schedule, Schedule::Impulsive { .. }) {
+            return Variant::Impulsive;
+        }
         match (c.kind, c.inside, problem.digital.map(|d| d.trigger)) {
             (_, _, Some(Trigger::Event { .. })) => Variant::EventTriggered,
             (ControllerKind::Continuous, _, _) => Variant::Continuous,
@@ -175,22 +172,31 @@ impl Variant {
     /// schedule, Ts, τ and noise stay (*paper* removes the digital
     /// controller); a digital controller switched on is [`DEFAULT_DIGITAL`],
     /// an event trigger switched on [`DEFAULT_EVENT`] (one already there
-    /// keeps its σ, ε and min interval). Returns `false` (and changes
-    /// nothing) for a variant that is [`Variant::unavailable`].
-    pub fn apply(self, problem: &mut Problem) -> bool {
-        let c = &mut problem.controller;
+    /// keeps its σ, ε and min interval). *Impulsive* sets the schedule to
+    /// the impulsive limit at the same period; leaving it restores a
+    /// periodic schedule with Δ = [`RESTORED_DUTY`]·T.
+    pub fn apply(self, problem: &mut Problem) {
         let (kind, inside) = match self {
             Variant::Continuous => (ControllerKind::Continuous, InsideLaw::Continuous),
             Variant::IntermittentEverywhere => {
                 (ControllerKind::Intermittent, InsideLaw::Intermittent)
             }
-            Variant::Paper | Variant::EventTriggered | Variant::Sampled => {
+            Variant::Paper | Variant::EventTriggered | Variant::Sampled | Variant::Impulsive => {
                 (ControllerKind::Intermittent, InsideLaw::Continuous)
             }
-            // With Schedule::Impulsive merged: set the schedule here (and
-            // drop the arm of `unavailable`).
-            Variant::Impulsive => return false,
         };
+        let period = problem.schedule.period();
+        match (self, &problem.schedule) {
+            (Variant::Impulsive, _) => problem.schedule = Schedule::Impulsive { period },
+            (_, Schedule::Impulsive { .. }) => {
+                problem.schedule = Schedule::Periodic {
+                    period,
+                    width: RESTORED_DUTY * period,
+                }
+            }
+            _ => {}
+        }
+        let c = &mut problem.controller;
         c.kind = kind;
         c.inside = inside;
         match self {
@@ -210,7 +216,6 @@ impl Variant {
                 }
             }
         }
-        true
     }
 }
 
@@ -252,16 +257,13 @@ mod tests {
     use crate::scenario::Scenario;
 
     #[test]
-    fn every_available_variant_is_what_it_writes() {
+    fn every_variant_is_what_it_writes() {
         for start in Variant::ALL {
             for v in Variant::ALL {
                 let mut p = Scenario::paper().problem;
                 start.apply(&mut p);
-                let applied = v.apply(&mut p);
-                assert_eq!(applied, v.unavailable().is_none());
-                if applied {
-                    assert_eq!(Variant::of(&p), v, "{start:?} then {v:?}");
-                }
+                v.apply(&mut p);
+                assert_eq!(Variant::of(&p), v, "{start:?} then {v:?}");
             }
         }
         assert_eq!(Variant::of(&Scenario::paper().problem), Variant::Paper);
@@ -273,7 +275,7 @@ mod tests {
     #[test]
     fn the_event_trigger_keeps_its_parameters_and_the_digital_its_rate() {
         let mut p = Scenario::paper().problem;
-        assert!(Variant::EventTriggered.apply(&mut p));
+        Variant::EventTriggered.apply(&mut p);
         assert_eq!(p.digital.map(|d| d.trigger), Some(DEFAULT_EVENT));
         let kept = Trigger::Event {
             sigma: 0.3,

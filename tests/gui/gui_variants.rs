@@ -10,11 +10,10 @@ use egui::Vec2;
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use intertrack::scenario::Scenario;
-use intertrack::sim::{ControllerKind, InsideLaw, Trigger};
+use intertrack::sim::{ControllerKind, InsideLaw, Schedule, Trigger};
 use intertrack::ui::model::Model;
 use intertrack::ui::variant::{
-    Variant, DEFAULT_DIGITAL, DEFAULT_EPSILON, DEFAULT_EVENT, EPSILON_MIN, IMPULSIVE_PENDING,
-    ZENO_NOTE,
+    Variant, DEFAULT_DIGITAL, DEFAULT_EPSILON, DEFAULT_EVENT, EPSILON_MIN, RESTORED_DUTY, ZENO_NOTE,
 };
 
 /// A tall window, so that the whole Controller section is on screen.
@@ -92,20 +91,22 @@ fn clicking_each_variant_sets_the_problems_fields() {
     assert_eq!(p.controller.inside, InsideLaw::Continuous);
     assert_eq!(p.digital, None);
 
-    // Impulsive waits for its schedule: disabled, a click changes nothing,
-    // and its hover text says why (after egui's tooltip delay).
-    let before = h.state().problem().clone();
-    assert!(button(&h, Variant::Impulsive)
-        .accesskit_node()
-        .is_disabled());
+    // Impulsive: the impulsive limit at the same period; leaving it
+    // restores a periodic schedule at the paper's duty.
+    let period = h.state().problem().schedule.period();
     click_variant(&mut h, Variant::Impulsive);
-    assert_eq!(*h.state().problem(), before);
-    button(&h, Variant::Impulsive).hover();
-    let shown = (0..120).any(|_| {
-        h.step();
-        h.query_by_label_contains(IMPULSIVE_PENDING).is_some()
-    });
-    assert!(shown, "the disabled entry's hover text");
+    let p = h.state().problem();
+    assert_eq!(p.schedule, Schedule::Impulsive { period });
+    assert_eq!(p.controller.kind, ControllerKind::Intermittent);
+    assert_eq!(p.controller.inside, InsideLaw::Continuous);
+    click_variant(&mut h, Variant::Paper);
+    assert_eq!(
+        h.state().problem().schedule,
+        Schedule::Periodic {
+            period,
+            width: RESTORED_DUTY * period
+        }
+    );
 }
 
 #[test]

@@ -162,12 +162,8 @@ fn variant_editor(ui: &mut Ui, model: &mut Model) {
         for v in Variant::ALL {
             let hover = format!("{} (key `{}`)", v.hint(), v.key());
             let label = ui
-                .add_enabled(
-                    v.unavailable().is_none(),
-                    egui::Button::selectable(current == v, v.label()),
-                )
-                .on_hover_text(&hover)
-                .on_disabled_hover_text(&hover);
+                .add(egui::Button::selectable(current == v, v.label()))
+                .on_hover_text(&hover);
             if label.clicked() && current != v {
                 model.edit(|q| {
                     v.apply(q);
