@@ -176,10 +176,13 @@ fn fmt_g(v: f64) -> String {
 /// `simulation.h_max`, so at least t_end / h_max of them; the digital loop
 /// ends an arc at every sample instant j·Ts and at every actuation instant
 /// j·Ts + τ, so at least t_end / Ts arcs, and twice that where τ is not a
-/// whole number of periods. Returns (steps, key, value) with
+/// whole number of periods; continuous event triggering forces none (its
+/// updates depend on the error). Returns (steps, key, value) with
 /// the key that sets the step.
 pub fn forced_steps(problem: &Problem, options: &SimOptions) -> (f64, &'static str, f64) {
     match &problem.digital {
+        // Continuous event triggering: no instant is forced.
+        Some(g) if !g.is_sampled() => (0.0, "digital.trigger", 0.0),
         Some(g) => {
             let ts = g.sample_period;
             let samples = (options.t_end / ts).floor();

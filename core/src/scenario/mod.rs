@@ -11,6 +11,7 @@
 //!                #   saturation = "clip" | "scale", v_gain, omega_gain
 //! [disturbance]  # optional: vx, vy, omega, vx_amp, vy_amp, frequency
 //! [digital]      # optional: sample_period, delay, noise_position, noise_heading, seed
+//!                #   trigger = "periodic" | "event", trigger_sigma, trigger_epsilon, min_interval
 //! ```
 //!
 //! Every value is validated with a message that names the key, the value

@@ -6,7 +6,7 @@ use serde::Deserialize;
 use super::{Scenario, ScenarioError};
 use crate::sim::{
     Actuators, Approx, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference,
-    Robot, Saturation, Schedule, Short, SimOptions, SwitchingSet, Wheels,
+    Robot, Saturation, Schedule, Short, SimOptions, SwitchingSet, Trigger, Wheels,
 };
 
 /// Every key a scenario file may contain, dotted.
@@ -65,6 +65,10 @@ pub const KNOWN_KEYS: &[&str] = &[
     "digital.noise_position",
     "digital.noise_heading",
     "digital.seed",
+    "digital.trigger",
+    "digital.trigger_sigma",
+    "digital.trigger_epsilon",
+    "digital.min_interval",
 ];
 
 /// Short names accepted by `--set`, and the dotted keys they stand for.
@@ -178,6 +182,10 @@ struct FileDigital {
     noise_position: Option<f64>,
     noise_heading: Option<f64>,
     seed: Option<i64>,
+    trigger: Option<String>,
+    trigger_sigma: Option<f64>,
+    trigger_epsilon: Option<f64>,
+    min_interval: Option<f64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -741,18 +749,25 @@ impl FileDisturbance {
 
 impl FileDigital {
     fn validate(&self, c: &Check<'_>) -> Result<Digital, ScenarioError> {
-        let ts = self.sample_period.ok_or_else(|| ScenarioError::Invalid {
-            origin: c.origin.to_string(),
-            key: "digital.sample_period".to_string(),
-            value: "(missing)".to_string(),
-            rule: "required when [digital] is given (Ts > 0, s)".to_string(),
-        })?;
-        let ts = c.positive("digital.sample_period", ts)?;
+        let trigger = self.trigger(c)?.validate(self, c)?;
+        let ts = match (self.sample_period, trigger) {
+            (Some(ts), _) => c.positive("digital.sample_period", ts)?,
+            // No sampling: the event rule is watched on the exact arc.
+            (None, Trigger::Event { .. }) => 0.0,
+            (None, Trigger::Periodic) => {
+                return Err(ScenarioError::Invalid {
+                    origin: c.origin.to_string(),
+                    key: "digital.sample_period".to_string(),
+                    value: "(missing)".to_string(),
+                    rule: "required when [digital] is given (Ts > 0, s), unless digital.trigger = \"event\"".to_string(),
+                })
+            }
+        };
         let delay = c.finite("digital.delay", self.delay.unwrap_or(0.0))?;
         if delay < 0.0 {
             return Err(c.fail("digital.delay", Short(delay), "must be ≥ 0 (s)"));
         }
-        if delay > 100.0 * ts {
+        if ts > 0.0 && delay > 100.0 * ts {
             return Err(c.fail(
                 "digital.delay",
                 Short(delay),
@@ -776,7 +791,84 @@ impl FileDigital {
             noise_position: sigma("digital.noise_position", self.noise_position)?,
             noise_heading: sigma("digital.noise_heading", self.noise_heading)?,
             seed: c.seed("digital.seed", self.seed.unwrap_or(1))?,
-            trigger: crate::sim::Trigger::Periodic,
+            trigger,
+        })
+    }
+
+    /// `digital.trigger`: periodic (the default) or event.
+    fn trigger(&self, c: &Check<'_>) -> Result<FileTrigger, ScenarioError> {
+        match self.trigger.as_deref().unwrap_or("periodic") {
+            "periodic" => Ok(FileTrigger::Periodic),
+            "event" => Ok(FileTrigger::Event),
+            other => Err(c.fail(
+                "digital.trigger",
+                format!("\"{other}\""),
+                "must be \"periodic\" (a command every sample) or \"event\" (a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε)",
+            )),
+        }
+    }
+}
+
+/// The value of `digital.trigger`, before its parameters are read.
+enum FileTrigger {
+    Periodic,
+    Event,
+}
+
+impl FileTrigger {
+    /// The trigger with its parameters: σ ∈ [0, 1), ε ≥ 0, min_interval ≥ 0
+    /// (defaults 0.1, 0.001 m, 0), not all three 0 (Zeno); none of them
+    /// with the periodic trigger.
+    fn validate(self, d: &FileDigital, c: &Check<'_>) -> Result<Trigger, ScenarioError> {
+        let given = [
+            ("digital.trigger_sigma", d.trigger_sigma),
+            ("digital.trigger_epsilon", d.trigger_epsilon),
+            ("digital.min_interval", d.min_interval),
+        ];
+        if let FileTrigger::Periodic = self {
+            return match given.iter().find(|(_, v)| v.is_some()) {
+                Some((key, _)) => Err(c.fail(
+                    key,
+                    "(given)",
+                    "applies only with digital.trigger = \"event\" (the trigger is periodic)",
+                )),
+                None => Ok(Trigger::Periodic),
+            };
+        }
+        let sigma = c.finite("digital.trigger_sigma", d.trigger_sigma.unwrap_or(0.1))?;
+        if !(0.0..1.0).contains(&sigma) {
+            return Err(c.fail(
+                "digital.trigger_sigma",
+                Short(sigma),
+                "must be in [0, 1) (the relative threshold σ)",
+            ));
+        }
+        let epsilon = c.finite(
+            "digital.trigger_epsilon",
+            d.trigger_epsilon.unwrap_or(0.001),
+        )?;
+        if epsilon < 0.0 {
+            return Err(c.fail("digital.trigger_epsilon", Short(epsilon), "must be ≥ 0 (m)"));
+        }
+        let min_interval = c.finite("digital.min_interval", d.min_interval.unwrap_or(0.0))?;
+        if min_interval < 0.0 {
+            return Err(c.fail(
+                "digital.min_interval",
+                Short(min_interval),
+                "must be ≥ 0 (s)",
+            ));
+        }
+        if sigma == 0.0 && epsilon == 0.0 && min_interval == 0.0 {
+            return Err(c.fail(
+                "digital.trigger_epsilon",
+                Short(epsilon),
+                "must be > 0 when digital.trigger_sigma = 0 and digital.min_interval = 0: with all three 0 the rule |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε fires at every instant (Zeno); give σ > 0, ε > 0 or min_interval > 0",
+            ));
+        }
+        Ok(Trigger::Event {
+            sigma,
+            epsilon,
+            min_interval,
         })
     }
 }
@@ -917,11 +1009,26 @@ pub(super) fn to_toml(s: &Scenario) -> String {
         );
     }
     if let Some(g) = &p.digital {
+        out.push_str("\n[digital]\n");
+        if g.is_sampled() {
+            let _ = writeln!(out, "sample_period = {:?}", g.sample_period);
+        }
         let _ = writeln!(
             out,
-            "\n[digital]\nsample_period = {:?}\ndelay = {:?}\nnoise_position = {:?}\nnoise_heading = {:?}\nseed = {}",
-            g.sample_period, g.delay, g.noise_position, g.noise_heading, g.seed
+            "delay = {:?}\nnoise_position = {:?}\nnoise_heading = {:?}\nseed = {}",
+            g.delay, g.noise_position, g.noise_heading, g.seed
         );
+        if let Trigger::Event {
+            sigma,
+            epsilon,
+            min_interval,
+        } = g.trigger
+        {
+            let _ = writeln!(
+                out,
+                "trigger = \"event\"\ntrigger_sigma = {sigma:?}\ntrigger_epsilon = {epsilon:?}\nmin_interval = {min_interval:?}"
+            );
+        }
     }
     out
 }

@@ -12,6 +12,11 @@
 //! M(s) = M0 + v·s·sinc(Ωs/2)·(cos, sin)(θ0 + Ωs/2) plus the drift's
 //! closed-form displacement. Samples, first entry and settling are read
 //! off these arcs (crossings by root finding on the closed form).
+//!
+//! With `trigger = "event"` a command is sent only where the
+//! relative-threshold rule fires (see [`trigger`]).
+
+mod trigger;
 
 use std::cell::Cell;
 use std::collections::VecDeque;
@@ -24,7 +29,7 @@ use super::hybrid::{
     Finite, Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
 };
 use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem, SwitchingSet};
-use super::robot::{Digital, Disturbance};
+use super::robot::{Digital, Disturbance, Trigger};
 use super::theorem::TheoremCheck;
 
 /// `a` rotated by the angle whose (cos, sin) is `r`.
@@ -93,10 +98,14 @@ struct Command {
     saturated: bool,
 }
 
-/// The command computed at sample j from the measured pose.
-fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Command {
-    let t = digital.sample_time(j);
-    let (dx, dy, dtheta) = digital.noise(j);
+/// The command computed at t from the pose measured with the noise
+/// (δx, δy, δθ).
+fn command(
+    problem: &Problem,
+    t: f64,
+    (dx, dy, dtheta): (f64, f64, f64),
+    true_pose: Pose,
+) -> Command {
     let measured = Pose {
         m: true_pose.m + DVec2::new(dx, dy),
         theta: true_pose.theta + dtheta,
@@ -169,6 +178,8 @@ struct Loop<'a> {
     upcoming: Vec<(f64, DVec2)>,
     /// Evaluations of the error along an arc by the crossing search.
     evaluations: Cell<u64>,
+    /// The instants of the event-triggered updates.
+    update_times: Vec<f64>,
 }
 
 impl Loop<'_> {
@@ -438,7 +449,10 @@ pub(crate) fn simulate_digital(
         pose0.theta,
     );
     let c = &problem.controller;
-    let mut metrics = Metrics::default();
+    let mut metrics = Metrics {
+        updates: Some(0),
+        ..Metrics::default()
+    };
     if c.set.g(c.rho, kin0.e) <= 0.0 {
         metrics.first_entry = Some(0.0);
     }
@@ -469,12 +483,27 @@ pub(crate) fn simulate_digital(
         commands: 0,
         upcoming: Vec::new(),
         evaluations: Cell::new(0),
+        update_times: Vec::new(),
     };
     let mut out = Output::new(sink, n as usize, opts.sample_dt);
+    if let Trigger::Event {
+        sigma,
+        epsilon,
+        min_interval,
+    } = digital.trigger
+    {
+        let rule = trigger::Rule {
+            sigma,
+            epsilon,
+            min_interval,
+        };
+        trigger::run(&mut lp, digital, rule, t_stop, &mut out)?;
+    }
     let mut pending: VecDeque<Command> = VecDeque::new();
     let (mut j_measure, mut j_act) = (0u64, 0u64);
     let tau = digital.delay;
-    loop {
+    // Periodic sampling (an event-triggered run has reached t_stop).
+    while lp.t < t_stop {
         let t_measure = digital.sample_time(j_measure);
         let t_act = digital.sample_time(j_act) + tau;
         let t_next = t_measure.min(t_act);
@@ -490,7 +519,12 @@ pub(crate) fn simulate_digital(
         }
         lp.advance(t_next, &mut out)?;
         if t_measure == t_next {
-            pending.push_back(command(problem, digital, j_measure, lp.pose));
+            let cmd = command(problem, t_measure, digital.noise(j_measure), lp.pose);
+            // The rest command is no command: the actuators hold zero.
+            if cmd.mode != Mode::Off {
+                lp.metrics.updates = lp.metrics.updates.map(|n| n + 1);
+            }
+            pending.push_back(cmd);
             j_measure += 1;
         }
         if t_act == t_next {
@@ -525,7 +559,7 @@ pub(crate) fn simulate_digital(
             evaluations: lp.evaluations.get(),
             events: lp.commands,
         },
-        update_times: Vec::new(),
+        update_times: lp.update_times,
     })
 }
 

@@ -439,7 +439,9 @@ pub enum Trigger {
 /// sample and its actuation, and Gaussian noise on the measured pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Digital {
-    /// Ts > 0 (s).
+    /// Ts > 0 (s); 0 only with [`Trigger::Event`], for a controller that
+    /// samples nothing and watches the trigger condition continuously (see
+    /// [`Digital::is_sampled`]).
     pub sample_period: f64,
     /// τ ≥ 0 (s), at most 100·Ts: command j acts on [t_j + τ, t_{j+1} + τ).
     pub delay: f64,
@@ -457,6 +459,14 @@ impl Digital {
     /// The sample instant t_j = j·Ts (a product, never accumulated).
     pub fn sample_time(&self, j: u64) -> f64 {
         j as f64 * self.sample_period
+    }
+
+    /// Whether the controller looks only at the sample instants j·Ts: always
+    /// for periodic sampling and periodic event-triggered control, never for
+    /// continuous event triggering (`sample_period` 0), where the trigger
+    /// instants are found on the exact arc.
+    pub fn is_sampled(&self) -> bool {
+        self.sample_period > 0.0
     }
 
     /// The measurement noise (δx, δy, δθ) of sample j: standard Gaussians

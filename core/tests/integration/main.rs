@@ -10,6 +10,7 @@ mod closed_form;
 mod digital_metrics;
 mod disturbance_rate;
 mod event_location;
+mod event_trigger;
 mod fuzz_corpus;
 mod limits;
 mod properties;
