@@ -10,6 +10,7 @@ mod common;
 mod atlas;
 mod cli;
 mod cli_input;
+mod event_cli;
 mod golden;
 mod heatmap;
 mod montecarlo;

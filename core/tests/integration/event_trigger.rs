@@ -369,3 +369,26 @@ fn window_boundaries_send_with_the_paper_law() {
         }
     }
 }
+
+/// A command computed at the update t_k acts from t_k + τ: every change of
+/// mode comes τ after an update, and the delay changes the run.
+#[test]
+fn the_delay_holds_each_event_command_back() {
+    let tau = 0.015;
+    let s = scenario(&["digital.delay=0.015"]);
+    let run = simulate(&s.problem, &s.options).unwrap();
+    assert!(
+        run.transitions.len() > 10,
+        "{} transitions",
+        run.transitions.len()
+    );
+    for x in &run.transitions {
+        assert!(
+            run.update_times.iter().any(|&t| t + tau == x.t),
+            "a mode change at {} is no update + τ",
+            x.t
+        );
+    }
+    let prompt = simulate(&scenario(&[]).problem, &s.options).unwrap();
+    assert_ne!(prompt.update_times, run.update_times);
+}

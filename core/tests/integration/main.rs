@@ -17,6 +17,7 @@ mod properties;
 // The independent reference integrator; not every test uses every item.
 #[allow(dead_code)]
 mod reference;
+mod reference_event;
 mod reference_selftest;
 mod robot;
 mod solver_stats;
