@@ -392,3 +392,34 @@ fn the_delay_holds_each_event_command_back() {
     let prompt = simulate(&scenario(&[]).problem, &s.options).unwrap();
     assert_ne!(prompt.update_times, run.update_times);
 }
+
+/// A scenario written back to TOML keeps its trigger (and a sampled one its
+/// period; the continuous rule has none), and a periodic one writes no
+/// trigger key.
+#[test]
+fn the_trigger_survives_the_round_trip_through_toml() {
+    for sets in [
+        &[
+            "digital.trigger_sigma=0.25",
+            "digital.trigger_epsilon=0.002",
+            "digital.min_interval=0.01",
+        ][..],
+        &["digital.sample_period=0.02", "digital.delay=0.01"],
+    ] {
+        let s = scenario(sets);
+        let text = s.to_toml();
+        assert!(text.contains("trigger = \"event\""), "{text}");
+        assert_eq!(
+            text.contains("sample_period"),
+            sets[0].starts_with("digital.sample_period"),
+            "{text}"
+        );
+        let back = Scenario::from_toml_str(&text, "<round trip>", &[]).unwrap();
+        assert_eq!(back.problem, s.problem, "{sets:?}");
+    }
+    let periodic = Scenario::shipped("gritsbot", &[]).unwrap();
+    let text = periodic.to_toml();
+    assert!(!text.contains("trigger"), "{text}");
+    let back = Scenario::from_toml_str(&text, "<round trip>", &[]).unwrap();
+    assert_eq!(back.problem, periodic.problem);
+}
