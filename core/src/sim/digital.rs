@@ -14,7 +14,7 @@
 //! off these arcs (crossings by root finding on the closed form).
 //!
 //! With `trigger = "event"` a command is sent only where the
-//! relative-threshold rule fires (see [`trigger`]).
+//! relative-threshold rule fires (`digital/trigger.rs`).
 
 mod trigger;
 

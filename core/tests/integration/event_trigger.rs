@@ -423,3 +423,28 @@ fn the_trigger_survives_the_round_trip_through_toml() {
     let back = Scenario::from_toml_str(&text, "<round trip>", &[]).unwrap();
     assert_eq!(back.problem, periodic.problem);
 }
+
+/// With noise each update measures afresh with its own draw (the update
+/// count keys it without a sample period): the same seed gives the same
+/// updates, another seed others.
+#[test]
+fn noisy_updates_are_seeded() {
+    let run = |seed: &str| {
+        let s = scenario(&["digital.noise_position=0.001", seed]);
+        simulate(&s.problem, &s.options).unwrap()
+    };
+    let (a, b, c) = (
+        run("digital.seed=3"),
+        run("digital.seed=3"),
+        run("digital.seed=4"),
+    );
+    assert!(
+        a.update_times.len() > 20,
+        "{} updates",
+        a.update_times.len()
+    );
+    assert_eq!(a.update_times, b.update_times);
+    assert_ne!(a.update_times, c.update_times);
+    let quiet = simulate(&scenario(&[]).problem, &scenario(&[]).options).unwrap();
+    assert_ne!(a.update_times, quiet.update_times);
+}

@@ -192,13 +192,15 @@ fn find_trigger(lp: &Loop<'_>, rule: &Rule, last: &Last, horizon: f64) -> Option
         return None;
     }
     let problem = lp.problem;
-    let f = |t: f64| -> f64 {
+    // (t, f(t), |ẽ(t)|) on the arc.
+    let point = |t: f64| -> (f64, f64, f64) {
         lp.evaluations.set(lp.evaluations.get() + 1);
         let (pose, _) = lp.state_at(t);
-        rule.margin(measured_error(problem, t, pose, last.noise), last.e)
+        let e = measured_error(problem, t, pose, last.noise);
+        (t, rule.margin(e, last.e), e.length())
     };
-    let f_from = f(from);
-    if f_from >= 0.0 && from > last.t {
+    let start = point(from);
+    if start.1 >= 0.0 && from > last.t {
         return Some(from);
     }
     let span = horizon - from;
@@ -208,22 +210,17 @@ fn find_trigger(lp: &Loop<'_>, rule: &Rule, last: &Last, horizon: f64) -> Option
     let (u, _) = lp.input();
     let turn = (u.omega + lp.disturbance.map_or(0.0, |w| w.omega)).abs();
     let a = u.v.abs() + turn * problem.robot.d.abs() + lp.rate_bound;
-    let error_at = |t: f64| -> f64 {
-        let (pose, _) = lp.state_at(t);
-        measured_error(problem, t, pose, last.noise).length()
-    };
     // |df/dt| on [ta, tb], from |ẽ(ta)|.
     let lip = |ta: f64, e_a: f64, tb: f64| -> f64 {
         1.01 * (1.0 + rule.sigma) * (a + turn * (e_a + a * (tb - ta)))
     };
     // Points (t, f, |ẽ|), the next one last.
-    let mut upcoming: Vec<(f64, f64, f64)> = vec![(horizon, f(horizon), error_at(horizon))];
+    let mut upcoming: Vec<(f64, f64, f64)> = vec![point(horizon)];
     for k in (1..PROBES).rev() {
-        let t = from + span * k as f64 / PROBES as f64;
-        upcoming.push((t, f(t), error_at(t)));
+        upcoming.push(point(from + span * k as f64 / PROBES as f64));
     }
     let mut looked = upcoming.len();
-    let mut prev = (from, f_from, error_at(from));
+    let mut prev = start;
     while let Some(&next) = upcoming.last() {
         let w = next.0 - prev.0;
         let halve = if next.1 >= 0.0 {
@@ -236,14 +233,14 @@ fn find_trigger(lp: &Loop<'_>, rule: &Rule, last: &Last, horizon: f64) -> Option
         if halve {
             let t = 0.5 * (prev.0 + next.0);
             if t > prev.0 && t < next.0 {
-                upcoming.push((t, f(t), error_at(t)));
+                upcoming.push(point(t));
                 looked += 1;
                 continue;
             }
         }
         if next.1 >= 0.0 {
             let tol = 1e-14_f64.max(4.0 * f64::EPSILON * next.0.abs());
-            return Some(illinois(f, prev.0, next.0, tol));
+            return Some(illinois(|t| point(t).1, prev.0, next.0, tol));
         }
         upcoming.pop();
         prev = next;
