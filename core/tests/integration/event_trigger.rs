@@ -448,3 +448,45 @@ fn noisy_updates_are_seeded() {
     let quiet = simulate(&scenario(&[]).problem, &scenario(&[]).options).unwrap();
     assert_ne!(a.update_times, quiet.update_times);
 }
+
+/// A rule that holds only for about 40 µs is found, at its first instant:
+/// the robot rests on a still reference (e = 0, so the law commands zero)
+/// while a drift vy_amp·sin(2πft) moves it by vy_amp(1 − cos 2πft)/(2πf);
+/// with σ = 0 and ε 1e-9 of it below the peak displacement the rule holds
+/// only within ±20 µs of t = 1 s, first at acos(1 − 2πfε/vy_amp)/(2πf).
+#[test]
+fn a_brief_excursion_of_the_rule_is_not_missed() {
+    let (amp, freq) = (0.01, 0.5);
+    let peak = 2.0 * amp / (std::f64::consts::TAU * freq);
+    let epsilon = peak * (1.0 - 1e-9);
+    let eps = format!("digital.trigger_epsilon={epsilon:?}");
+    let s = Scenario::shipped(
+        "intermittent",
+        &[
+            "digital.trigger=event",
+            "digital.trigger_sigma=0",
+            &eps,
+            "controller.kind=continuous",
+            "reference.kind=line",
+            "reference.start=[0.0, 0.0]",
+            "reference.velocity=[0.0, 0.0]",
+            "robot.x0=-0.2",
+            "robot.y0=0",
+            "robot.theta0=0",
+            "disturbance.vy_amp=0.01",
+            "disturbance.frequency=0.5",
+            "t_end=1.37",
+        ],
+    )
+    .unwrap();
+    let run = simulate(&s.problem, &s.options).unwrap();
+    let w = std::f64::consts::TAU * freq;
+    let first = (1.0 - w * epsilon / amp).acos() / w;
+    assert!((first - 1.0).abs() < 2.1e-5, "{first}");
+    assert!(run.update_times.len() >= 2, "{:?}", run.update_times);
+    let t1 = run.update_times[1];
+    assert!(
+        (t1 - first).abs() <= 1e-9,
+        "first update at {t1}, the rule first holds at {first}"
+    );
+}

@@ -54,6 +54,9 @@ impl Rule {
     }
 }
 
+/// A point of the search: (t, f, |ẽ|, |dẽ/dt|).
+type Point = (f64, f64, f64, f64);
+
 /// The last update.
 #[derive(Clone, Copy, Debug)]
 struct Last {
@@ -181,71 +184,118 @@ fn earliest(last: &Last, rule: &Rule) -> f64 {
 /// with a = |v| + |Ω||d| + sup|Ṗ| + sup|drift| (the measured pose moves
 /// with the true one), so |df/dt| ≤ (1 + σ) times that (1 % on top for
 /// rounding). Between two points where f < 0 and −f(ta) − f(tb) exceeds
-/// that rate times tb − ta, f stays below 0. Points are looked at left
+/// that rate times tb − ta, f stays below 0; so it does where the
+/// second-order bound from ta (the exact |ė(ta)| and a bound on |ë|) keeps
+/// it below 0, which clears far more where the error barely moves. Points are looked at left
 /// first, halving every sub-interval the bound does not clear (down to
 /// `MIN_SCAN_WIDTH` of the span, at most `MAX_SCAN_POINTS`) and every
-/// bracket f(ta) < 0 ≤ f(tb) longer than `BRACKET`; the zero in the first
-/// bracket is located by Illinois to 1e-14 s, at its end where f ≥ 0.
+/// bracket f(ta) < 0 ≤ f(tb) longer than `BRACKET`, in chunks of doubling
+/// length; the zero in the first bracket is located by Illinois to 1e-14 s,
+/// at its end where f ≥ 0.
 fn find_trigger(lp: &Loop<'_>, rule: &Rule, last: &Last, horizon: f64) -> Option<f64> {
     let from = earliest(last, rule).max(lp.t);
     if from > horizon {
         return None;
     }
     let problem = lp.problem;
-    // (t, f(t), |ẽ(t)|) on the arc.
-    let point = |t: f64| -> (f64, f64, f64) {
+    let d = problem.robot.d;
+    let (u, _) = lp.input();
+    let omega = u.omega + lp.disturbance.map_or(0.0, |w| w.omega);
+    let turn = omega.abs();
+    // (t, f(t), |ẽ(t)|, |dẽ/dt|(t)) on the arc: ė = R(−θm)(Ṗ − Ṅm) − Ω·J·ẽ
+    // with Ṅm = v·(cos θ, sin θ) + drift + dΩ·(−sin θm, cos θm).
+    let point = |t: f64| -> Point {
         lp.evaluations.set(lp.evaluations.get() + 1);
-        let (pose, _) = lp.state_at(t);
-        let e = measured_error(problem, t, pose, last.noise);
-        (t, rule.margin(e, last.e), e.length())
+        let (pose, heading) = lp.state_at(t);
+        let (dx, dy, dtheta) = last.noise;
+        let kin = Kinematics::new(
+            &problem.reference,
+            d,
+            t,
+            pose.m + DVec2::new(dx, dy),
+            pose.theta + dtheta,
+        );
+        let drift = lp.disturbance.map_or(DVec2::ZERO, |w| w.drift_in_world(t));
+        let n_dot = heading * u.v + drift + kin.heading.perp() * (d * omega);
+        let w = problem.reference.velocity(t) - n_dot;
+        let (c, s) = (kin.heading.x, kin.heading.y);
+        let body = DVec2::new(c * w.x + s * w.y, -s * w.x + c * w.y);
+        let e_dot = body - omega * kin.e.perp();
+        (
+            t,
+            rule.margin(kin.e, last.e),
+            kin.e.length(),
+            e_dot.length(),
+        )
     };
     let start = point(from);
     if start.1 >= 0.0 && from > last.t {
         return Some(from);
     }
-    let span = horizon - from;
-    if span <= 0.0 {
+    if horizon <= from {
         return None;
     }
-    let (u, _) = lp.input();
-    let turn = (u.omega + lp.disturbance.map_or(0.0, |w| w.omega)).abs();
-    let a = u.v.abs() + turn * problem.robot.d.abs() + lp.rate_bound;
-    // |df/dt| on [ta, tb], from |ẽ(ta)|.
-    let lip = |ta: f64, e_a: f64, tb: f64| -> f64 {
-        1.01 * (1.0 + rule.sigma) * (a + turn * (e_a + a * (tb - ta)))
+    // |d|ẽ|/dt| ≤ |Ṗ − Ṅ| ≤ a, |d(Ṗ − Ṅ)/dt| ≤ accel.
+    let a = u.v.abs() + turn * d.abs() + lp.rate_bound;
+    let accel = lp.accel_bound + turn * (u.v.abs() + d.abs() * turn);
+    let slack = 1.01 * (1.0 + rule.sigma);
+    // Whether f < 0 all over [p, q] (both below 0): by the Lipschitz bound
+    // from both ends, or by the second-order bound from p:
+    // f ≤ f(p) + (1 + σ)(|ė(p)|·h + ½·M2·h²) with |ë| ≤ M2 = accel + |Ω|a +
+    // |Ω|(a + |Ω||ẽ|max) (ë = R(−θ)(P̈ − N̈) − ΩJR(−θ)(Ṗ − Ṅ) − ΩJė).
+    let cleared = |p: &Point, q: &Point| -> bool {
+        let h = q.0 - p.0;
+        let e_max = p.2 + a * h;
+        let lip = slack * (a + turn * e_max);
+        let m2 = accel + turn * a + turn * (a + turn * e_max);
+        -p.1 - q.1 > lip * h || p.1 + slack * (p.3 * h + 0.5 * m2 * h * h) < 0.0
     };
-    // Points (t, f, |ẽ|), the next one last.
-    let mut upcoming: Vec<(f64, f64, f64)> = vec![point(horizon)];
-    for k in (1..PROBES).rev() {
-        upcoming.push(point(from + span * k as f64 / PROBES as f64));
-    }
-    let mut looked = upcoming.len();
+    let lip = |ta: f64, e_a: f64, tb: f64| -> f64 { slack * (a + turn * (e_a + a * (tb - ta))) };
+    // The arc is scanned in chunks, each twice as long as the one before,
+    // the first 4·(−f)/|df/dt| from its start (the rule cannot fire in the
+    // first quarter of it), so that the search does not start from probes
+    // spread over a long arc.
+    let mut width = (4.0 * -start.1 / lip(from, start.2, from)).max(BRACKET);
     let mut prev = start;
-    while let Some(&next) = upcoming.last() {
-        let w = next.0 - prev.0;
-        let halve = if next.1 >= 0.0 {
-            w > BRACKET
-        } else {
-            looked < MAX_SCAN_POINTS
-                && w > MIN_SCAN_WIDTH * span
-                && -prev.1 - next.1 <= lip(prev.0, prev.2, next.0) * w
-        };
-        if halve {
-            let t = 0.5 * (prev.0 + next.0);
-            if t > prev.0 && t < next.0 {
-                upcoming.push(point(t));
-                looked += 1;
-                continue;
+    // Points (t, f, |ẽ|), the next one last.
+    let mut upcoming: Vec<Point> = Vec::new();
+    loop {
+        let chunk_start = prev.0;
+        let end = (chunk_start + width).min(horizon);
+        let span = end - chunk_start;
+        upcoming.clear();
+        upcoming.push(point(end));
+        for k in (1..PROBES).rev() {
+            upcoming.push(point(chunk_start + span * k as f64 / PROBES as f64));
+        }
+        let mut looked = upcoming.len();
+        while let Some(&next) = upcoming.last() {
+            let w = next.0 - prev.0;
+            let halve = if next.1 >= 0.0 {
+                w > BRACKET
+            } else {
+                looked < MAX_SCAN_POINTS && w > MIN_SCAN_WIDTH * span && !cleared(&prev, &next)
+            };
+            if halve {
+                let t = 0.5 * (prev.0 + next.0);
+                if t > prev.0 && t < next.0 {
+                    upcoming.push(point(t));
+                    looked += 1;
+                    continue;
+                }
             }
+            if next.1 >= 0.0 {
+                let tol = 1e-14_f64.max(4.0 * f64::EPSILON * next.0.abs());
+                return Some(illinois(|t| point(t).1, prev.0, next.0, tol));
+            }
+            upcoming.pop();
+            prev = next;
         }
-        if next.1 >= 0.0 {
-            let tol = 1e-14_f64.max(4.0 * f64::EPSILON * next.0.abs());
-            return Some(illinois(|t| point(t).1, prev.0, next.0, tol));
+        if end >= horizon {
+            return None;
         }
-        upcoming.pop();
-        prev = next;
+        width *= 2.0;
     }
-    None
 }
 
 /// Runs the event-triggered loop from t = 0 (an update there) to `t_stop`.
