@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use crate::montecarlo::{self, Bands, Config, MonteCarlo, Progress, Summary};
 use crate::scenario::Scenario;
-use crate::sim::{simulate, Actuators, Digital, Problem, Run, SimOptions, Wheels};
+use crate::sim::{simulate, Actuators, Digital, Problem, Run, SimOptions, Trigger, Wheels};
 
 /// Runs the band starts with when noise is switched on.
 pub const DEFAULT_RUNS: usize = 100;
@@ -93,7 +93,8 @@ fn non_negative(x: &mut f64) {
 }
 
 /// Repairs the real-robot settings into ones the scenario rules accept:
-/// limits > 0, finite gains, Ts > 0, 0 ≤ τ ≤ 100·Ts, σ ≥ 0, finite
+/// limits > 0, finite gains, Ts > 0 (or 0 with the event trigger),
+/// 0 ≤ τ ≤ 100·Ts, σ ≥ 0, finite
 /// disturbance. Values already valid are left untouched.
 pub fn sanitize_robot(problem: &mut Problem) {
     if let Some(a) = &mut problem.actuators {
@@ -112,9 +113,14 @@ pub fn sanitize_robot(problem: &mut Problem) {
         }
     }
     if let Some(d) = &mut problem.digital {
-        positive(&mut d.sample_period, LIMIT_MIN);
         non_negative(&mut d.delay);
-        d.delay = d.delay.min(100.0 * d.sample_period);
+        // Ts = 0 is continuous event triggering: no period to repair or to
+        // bound τ by.
+        let unsampled = d.sample_period == 0.0 && matches!(d.trigger, Trigger::Event { .. });
+        if !unsampled {
+            positive(&mut d.sample_period, LIMIT_MIN);
+            d.delay = d.delay.min(100.0 * d.sample_period);
+        }
         non_negative(&mut d.noise_position);
         non_negative(&mut d.noise_heading);
     }

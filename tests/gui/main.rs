@@ -7,4 +7,5 @@
 mod common;
 
 mod gui;
+mod gui_event;
 mod gui_robot;

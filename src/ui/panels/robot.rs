@@ -271,7 +271,12 @@ fn digital_editor(ui: &mut Ui, model: &mut Model) {
         });
     };
     egui::Grid::new("digital").num_columns(2).show(ui, |ui| {
-        if let Some(v) = slider(
+        // Continuous event triggering has no sample period: no slider to
+        // clamp one in.
+        if !d.is_sampled() {
+            ui.label("Ts: none (event-triggered, watched continuously)");
+            ui.end_row();
+        } else if let Some(v) = slider(
             ui,
             "Ts",
             "controller sample period",
@@ -282,7 +287,11 @@ fn digital_editor(ui: &mut Ui, model: &mut Model) {
         ) {
             edit(model, &|d| d.sample_period = v);
         }
-        let tau_max = (100.0 * d.sample_period).min(1.0);
+        let tau_max = if d.is_sampled() {
+            (100.0 * d.sample_period).min(1.0)
+        } else {
+            d.delay.max(1.0)
+        };
         if let Some(v) = slider(
             ui,
             "τ",
