@@ -12,7 +12,7 @@
 //!
 //! With the paper's law, while the last update's command is not the
 //! rest command, an update is also sent at each window boundary kT and
-//! kT + Δ_k (the law switches there; with PETC at the first sample after
+//! kT + Δ_k (the law switches there; with PETC at the first sample at or after
 //! one), and none during a rest interval: the rule is armed only while the
 //! law is on. Each update measures the error afresh (noise index: the
 //! sample index j with PETC, the update count without a sample period) and
