@@ -11,6 +11,7 @@ mod atlas;
 mod cli;
 mod cli_input;
 mod compare;
+mod event_cli;
 mod golden;
 mod heatmap;
 mod impulsive;

@@ -8,5 +8,6 @@ mod common;
 
 mod gui;
 mod gui_compare;
+mod gui_event;
 mod gui_robot;
 mod gui_variants;

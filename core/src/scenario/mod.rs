@@ -11,6 +11,7 @@
 //!                #   saturation = "clip" | "scale", v_gain, omega_gain
 //! [disturbance]  # optional: vx, vy, omega, vx_amp, vy_amp, frequency
 //! [digital]      # optional: sample_period, delay, noise_position, noise_heading, seed
+//!                #   trigger = "periodic" | "event", trigger_sigma, trigger_epsilon, min_interval
 //! ```
 //!
 //! Every value is validated with a message that names the key, the value
@@ -757,6 +758,14 @@ mod tests {
         refused(
             &["digital.sample_period=0.025", "actuators.v_gain=0.9"],
             &["schedule.kind", "actuator gains under [digital]"],
+        );
+        refused(
+            &["digital.trigger=event", "digital.sample_period=0.025"],
+            &["schedule.kind", "digital.trigger = \"event\""],
+        );
+        refused(
+            &["digital.trigger=event"],
+            &["schedule.kind", "digital.trigger = \"event\""],
         );
         // Multiples within rounding are accepted; the continuous baseline
         // ignores the schedule.

@@ -12,6 +12,11 @@
 //! M(s) = M0 + v·s·sinc(Ωs/2)·(cos, sin)(θ0 + Ωs/2) plus the drift's
 //! closed-form displacement. Samples, first entry and settling are read
 //! off these arcs (crossings by root finding on the closed form).
+//!
+//! With `trigger = "event"` a command is sent only where the
+//! relative-threshold rule fires (`digital/trigger.rs`).
+
+mod trigger;
 
 use std::cell::Cell;
 use std::collections::VecDeque;
@@ -24,7 +29,7 @@ use super::hybrid::{
     Finite, Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
 };
 use super::model::{ControllerKind, Input, Kinematics, Mode, Pose, Problem, SwitchingSet};
-use super::robot::{Digital, Disturbance};
+use super::robot::{Digital, Disturbance, Trigger};
 use super::schedule::Schedule;
 use super::theorem::TheoremCheck;
 
@@ -171,10 +176,14 @@ fn impulsive_command(
     Ok(Some(cmd))
 }
 
-/// The command computed at sample j from the measured pose.
-fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Command {
-    let t = digital.sample_time(j);
-    let (dx, dy, dtheta) = digital.noise(j);
+/// The command computed at t from the pose measured with the noise
+/// (δx, δy, δθ).
+fn command(
+    problem: &Problem,
+    t: f64,
+    (dx, dy, dtheta): (f64, f64, f64),
+    true_pose: Pose,
+) -> Command {
     let measured = Pose {
         m: true_pose.m + DVec2::new(dx, dy),
         theta: true_pose.theta + dtheta,
@@ -248,9 +257,10 @@ struct Loop<'a> {
     upcoming: Vec<(f64, DVec2)>,
     /// Evaluations of the error along an arc by the crossing search.
     evaluations: Cell<u64>,
-    /// The impulsive law's impulses (their instants), and the commands of
-    /// (3.1) that acted.
+    /// The instants of the event-triggered updates, or the impulsive law's
+    /// impulses.
     update_times: Vec<f64>,
+    /// The impulsive law's commands of (3.1) that acted.
     inside_commands: u64,
 }
 
@@ -544,7 +554,10 @@ pub(crate) fn simulate_digital(
         pose0.theta,
     );
     let c = &problem.controller;
-    let mut metrics = Metrics::default();
+    let mut metrics = Metrics {
+        updates: Some(0),
+        ..Metrics::default()
+    };
     if c.set.g(c.rho, kin0.e) <= 0.0 {
         metrics.first_entry = Some(0.0);
     }
@@ -579,10 +592,24 @@ pub(crate) fn simulate_digital(
         inside_commands: 0,
     };
     let mut out = Output::new(sink, n as usize, opts.sample_dt);
+    if let Trigger::Event {
+        sigma,
+        epsilon,
+        min_interval,
+    } = digital.trigger
+    {
+        let rule = trigger::Rule {
+            sigma,
+            epsilon,
+            min_interval,
+        };
+        trigger::run(&mut lp, digital, rule, t_stop, &mut out)?;
+    }
     let mut pending: VecDeque<Command> = VecDeque::new();
     let (mut j_measure, mut j_act) = (0u64, 0u64);
     let tau = digital.delay;
-    loop {
+    // Periodic sampling (an event-triggered run has reached t_stop).
+    while lp.t < t_stop {
         let t_measure = digital.sample_time(j_measure);
         let t_act = digital.sample_time(j_act) + tau;
         let t_next = t_measure.min(t_act);
@@ -600,8 +627,13 @@ pub(crate) fn simulate_digital(
         if t_measure == t_next {
             let cmd = match impulsive_command(problem, digital, j_measure, lp.pose)? {
                 Some(cmd) => cmd,
-                None => command(problem, digital, j_measure, lp.pose),
+                None => command(problem, t_measure, digital.noise(j_measure), lp.pose),
             };
+            // The rest command is no command: the actuators hold zero (the
+            // impulsive law's count is set at the end).
+            if cmd.mode != Mode::Off {
+                lp.metrics.updates = lp.metrics.updates.map(|n| n + 1);
+            }
             pending.push_back(cmd);
             j_measure += 1;
         }

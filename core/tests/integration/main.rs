@@ -10,6 +10,7 @@ mod closed_form;
 mod digital_metrics;
 mod disturbance_rate;
 mod event_location;
+mod event_trigger;
 mod fuzz_corpus;
 mod impulsive;
 mod limits;
@@ -17,6 +18,7 @@ mod properties;
 // The independent reference integrator; not every test uses every item.
 #[allow(dead_code)]
 mod reference;
+mod reference_event;
 mod reference_impulsive;
 mod reference_selftest;
 mod robot;
