@@ -419,6 +419,7 @@ pub fn simulate(
         .with_sets(py, horizon_sets(t_end, sample_dt))?
         .inner;
     let name = sc.name.clone();
+    let t_end_used = sc.options.t_end;
     let result = run_interruptible(py, None, move || {
         let mut columns = Columns {
             values: vec![Vec::new(); 13],
@@ -445,7 +446,7 @@ pub fn simulate(
     Ok(Run {
         columns: out,
         len,
-        summary: output::summary_json(&run),
+        summary: output::summary_json(&run, t_end_used),
     })
 }
 
@@ -511,9 +512,9 @@ fn metric_names() -> Vec<&'static str> {
 }
 
 /// The CSV's numbers of a cell's row, after `status` (NaN: an empty field).
-fn cell_values(cell: &Cell) -> [f64; 12] {
+fn cell_values(cell: &Cell) -> [f64; 17] {
     let opt = |v: Option<f64>| v.map_or(f64::NAN, |v| v + 0.0);
-    let mut row = [f64::NAN; 12];
+    let mut row = [f64::NAN; 17];
     if let Some(s) = &cell.summary {
         row[..10].copy_from_slice(&[
             opt(s.first_entry_time),
@@ -531,6 +532,15 @@ fn cell_values(cell: &Cell) -> [f64; 12] {
     if let Some([printed, proof]) = cell.holds {
         row[10] = f64::from(u8::from(printed));
         row[11] = f64::from(u8::from(proof));
+    }
+    if let Some(s) = &cell.summary {
+        row[12..].copy_from_slice(&[
+            opt(s.updates.map(|n| n as f64)),
+            opt(s.update_rate),
+            s.iae + 0.0,
+            s.ise + 0.0,
+            s.final_error + 0.0,
+        ]);
     }
     row
 }

@@ -68,7 +68,7 @@ pub(super) fn run_simulate(args: &SimulateArgs) -> Result<(), Failure> {
     let mut outputs = output::Outputs::default();
     outputs.add(out)?;
     if let Some(json) = &args.json {
-        let mut text = serde_json::to_string_pretty(&output::summary_json(&run))
+        let mut text = serde_json::to_string_pretty(&output::summary_json(&run, t_end))
             .map_err(|e| Failure::Run(e.into()))?;
         text.push('\n');
         outputs.write(json, text.as_bytes())?;
@@ -217,7 +217,7 @@ pub(super) fn run_check(args: &CheckArgs) -> Result<(), Failure> {
     check_outputs(&[("--json", args.json.as_ref())], &args.scenario)?;
     let run = run(&scenario)?;
     match &args.json {
-        Some(json) => write_summary_json(json, &run)?,
+        Some(json) => write_summary_json(json, &run, scenario.options.t_end)?,
         None => print!(
             "{}",
             changed_by(report(&scenario, &run), &args.scenario.sets)
@@ -227,8 +227,8 @@ pub(super) fn run_check(args: &CheckArgs) -> Result<(), Failure> {
 }
 
 /// `simulate --json`'s summary of `run` (the same text), written to `json`.
-fn write_summary_json(json: &Destination, run: &Run) -> Result<(), Failure> {
-    let mut text = serde_json::to_string_pretty(&output::summary_json(run))
+fn write_summary_json(json: &Destination, run: &Run, t_end: f64) -> Result<(), Failure> {
+    let mut text = serde_json::to_string_pretty(&output::summary_json(run, t_end))
         .map_err(|e| Failure::Run(e.into()))?;
     text.push('\n');
     json.write_all(text.as_bytes())?;

@@ -41,7 +41,7 @@ fn every_cell_equals_its_single_run_bit_for_bit() {
         ];
         let s = Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap();
         let run = simulate(&s.problem, &s.options).unwrap();
-        let want = CellSummary::of(&run);
+        let want = CellSummary::of(&run, s.options.t_end);
         let got = cell.summary.clone().unwrap();
         assert_eq!(got, want, "cell {i}");
         // PartialEq on f64 is not bitwise: check the bits of every float too.
@@ -56,6 +56,10 @@ fn every_cell_equals_its_single_run_bit_for_bit() {
                 c.peak_omega,
                 c.time_sliding,
                 c.worst_ratio.unwrap_or(-1.0),
+                c.update_rate.unwrap_or(-1.0),
+                c.iae,
+                c.ise,
+                c.final_error,
             ]
             .map(f64::to_bits)
         };
@@ -71,7 +75,7 @@ fn a_csv_row_carries_exactly_what_simulate_json_reports() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next(),
-        Some("rho,status,first_entry_time,settling_time,active_fraction,effort_l2,effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,holds_printed,holds_proof")
+        Some("rho,status,first_entry_time,settling_time,active_fraction,effort_l2,effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,holds_printed,holds_proof,updates,update_rate,iae,ise,final_error")
     );
     let dir = tempfile::tempdir().unwrap();
     for line in lines {
@@ -114,6 +118,26 @@ fn a_csv_row_carries_exactly_what_simulate_json_reports() {
                 num(csv).map(f64::to_bits),
                 json.as_f64().map(f64::to_bits),
                 "{line}: {csv} vs {json}"
+            );
+        }
+        // serde_json (without `float_roundtrip`) may parse a number 1 ulp
+        // off: the keys added after `holds_proof` are read from the text,
+        // each once in the summary, by Rust's correctly rounded parse.
+        let text = std::fs::read_to_string(&json_path).unwrap();
+        let raw = |key: &str| -> Option<f64> {
+            let pattern = format!("\"{key}\": ");
+            let [_, rest] = text.split(&pattern).collect::<Vec<_>>()[..] else {
+                panic!("{key} is not once in {text}");
+            };
+            let token = rest.split([',', '\n']).next().unwrap().trim();
+            (token != "null").then(|| token.parse().unwrap())
+        };
+        let appended = ["updates", "update_rate", "iae", "ise", "final_error"];
+        for (k, key) in appended.iter().enumerate() {
+            assert_eq!(
+                num(f[14 + k]).map(f64::to_bits),
+                raw(key).map(f64::to_bits),
+                "{line}: {key}"
             );
         }
         assert_eq!(f[12], v["theorem"]["printed"]["holds"].to_string());
@@ -667,6 +691,8 @@ fn merge_refuses_edited_rows_and_says_what_differs() {
             edit_row(&text, live, 5, "0.50"),
             "is not as `sweep` writes it",
         ),
+        // Field 17: iae, after the verdicts of (3.3) and updates, update_rate.
+        (edit_row(&text, live, 17, "-1"), "iae = -1 must be ≥ 0"),
     ];
     for (k, (edited, says)) in edits.iter().enumerate() {
         let path = dir.path().join(format!("edit{k}.csv"));

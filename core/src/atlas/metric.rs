@@ -29,12 +29,23 @@ pub enum Metric {
     HoldsPrinted,
     /// (3.3) as the proof needs holds: 1, or 0.
     HoldsProof,
+    /// Commands sent to the actuators (none for a continuous-time law).
+    Updates,
+    /// Commands sent per second.
+    UpdateRate,
+    /// IAE = ∫ |ẽ| dt.
+    Iae,
+    /// ISE = ∫ |ẽ|² dt.
+    Ise,
+    /// max |ẽ| over the last 10 % of the horizon.
+    FinalError,
 }
 
 impl Metric {
     /// The summary metrics, in CSV column order (the app's choices;
-    /// [`Metric::ACCEPTED`] adds the verdicts of (3.3)).
-    pub const ALL: [Metric; 10] = [
+    /// [`Metric::ACCEPTED`] adds the verdicts of (3.3), whose columns come
+    /// between `worst_ratio` and `updates`).
+    pub const ALL: [Metric; 15] = [
         Metric::FirstEntryTime,
         Metric::SettlingTime,
         Metric::ActiveFraction,
@@ -45,16 +56,21 @@ impl Metric {
         Metric::Switches,
         Metric::TimeSliding,
         Metric::WorstRatio,
+        Metric::Updates,
+        Metric::UpdateRate,
+        Metric::Iae,
+        Metric::Ise,
+        Metric::FinalError,
     ];
 
     /// Every `--metric` value: each numeric CSV column, in column order
-    /// (the summary metrics of [`Metric::ALL`], then the two verdicts of
-    /// (3.3) as 1 or 0).
-    pub const ACCEPTED: [Metric; 12] = {
-        let mut accepted = [Metric::HoldsProof; 12];
+    /// (the summary metrics of [`Metric::ALL`] up to `worst_ratio`, the two
+    /// verdicts of (3.3) as 1 or 0, then the rest of [`Metric::ALL`]).
+    pub const ACCEPTED: [Metric; 17] = {
+        let mut accepted = [Metric::HoldsProof; 17];
         let mut i = 0;
         while i < Metric::ALL.len() {
-            accepted[i] = Metric::ALL[i];
+            accepted[if i < 10 { i } else { i + 2 }] = Metric::ALL[i];
             i += 1;
         }
         accepted[10] = Metric::HoldsPrinted;
@@ -81,6 +97,11 @@ impl Metric {
             Metric::WorstRatio => "worst_ratio",
             Metric::HoldsPrinted => "holds_printed",
             Metric::HoldsProof => "holds_proof",
+            Metric::Updates => "updates",
+            Metric::UpdateRate => "update_rate",
+            Metric::Iae => "iae",
+            Metric::Ise => "ise",
+            Metric::FinalError => "final_error",
         }
     }
 
@@ -99,6 +120,11 @@ impl Metric {
             Metric::WorstRatio => "worst V((k+1)T)/V(kT)",
             Metric::HoldsPrinted => "(3.3) as printed holds [1 yes, 0 no]",
             Metric::HoldsProof => "(3.3) as the proof needs holds [1 yes, 0 no]",
+            Metric::Updates => "commands sent",
+            Metric::UpdateRate => "commands sent per second [1/s]",
+            Metric::Iae => "IAE ∫|e|dt [m·s]",
+            Metric::Ise => "ISE ∫|e|²dt [m²·s]",
+            Metric::FinalError => "final error: max |e| over the last 10 % [m]",
         }
     }
 
@@ -131,6 +157,9 @@ impl Metric {
                 | Metric::EffortL1
                 | Metric::TimeSliding
                 | Metric::WorstRatio
+                | Metric::Iae
+                | Metric::Ise
+                | Metric::FinalError
         )
     }
 
@@ -150,6 +179,11 @@ impl Metric {
             Metric::WorstRatio => s.worst_ratio,
             Metric::HoldsPrinted => Some(f64::from(u8::from(s.holds_printed))),
             Metric::HoldsProof => Some(f64::from(u8::from(s.holds_proof))),
+            Metric::Updates => s.updates.map(|n| n as f64),
+            Metric::UpdateRate => s.update_rate,
+            Metric::Iae => Some(s.iae),
+            Metric::Ise => Some(s.ise),
+            Metric::FinalError => Some(s.final_error),
         }
     }
 }

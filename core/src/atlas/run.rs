@@ -82,11 +82,22 @@ pub struct CellSummary {
     pub holds_printed: bool,
     /// (3.3) as the proof needs (min) holds.
     pub holds_proof: bool,
+    /// Commands sent to the actuators (None: a continuous-time law).
+    pub updates: Option<u64>,
+    /// `updates` / t_end (1/s).
+    pub update_rate: Option<f64>,
+    /// ∫ |ẽ| dt.
+    pub iae: f64,
+    /// ∫ |ẽ|² dt.
+    pub ise: f64,
+    /// max |ẽ| over [0.9 t_end, t_end] (m).
+    pub final_error: f64,
 }
 
 impl CellSummary {
-    /// The summary of a run, as `simulate --json` computes it.
-    pub fn of(run: &Run) -> CellSummary {
+    /// The summary of a run over the horizon `t_end`, as `simulate --json`
+    /// computes it.
+    pub fn of(run: &Run, t_end: f64) -> CellSummary {
         let m = &run.metrics;
         CellSummary {
             first_entry_time: m.first_entry,
@@ -107,6 +118,11 @@ impl CellSummary {
                 }),
             holds_printed: run.theorem.printed_holds,
             holds_proof: run.theorem.proof_holds,
+            updates: m.updates,
+            update_rate: m.update_rate(t_end),
+            iae: m.iae,
+            ise: m.ise,
+            final_error: m.final_error,
         }
     }
 }
@@ -158,7 +174,7 @@ pub fn run_cell(sweep: &Sweep, i: usize) -> Cell {
         }
     };
     match simulate_into(&scenario.problem, &scenario.options, &mut NoSamples) {
-        Ok(run) => Cell::from_summary(CellSummary::of(&run)),
+        Ok(run) => Cell::from_summary(CellSummary::of(&run, scenario.options.t_end)),
         Err(e) => {
             let th = TheoremCheck::evaluate(&scenario.problem);
             Cell {

@@ -23,7 +23,7 @@ use crate::output::push_f64;
 use crate::scenario::Template;
 
 /// The metric columns after the axes, exactly.
-pub const METRIC_COLUMNS: &str = "status,first_entry_time,settling_time,active_fraction,effort_l2,effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,holds_printed,holds_proof";
+pub const METRIC_COLUMNS: &str = "status,first_entry_time,settling_time,active_fraction,effort_l2,effort_l1,peak_v,peak_omega,switches,time_sliding,worst_ratio,holds_printed,holds_proof,updates,update_rate,iae,ise,final_error";
 
 /// The first characters of a shard part.
 pub const PART_MARK: &str = "# intertrack-sweep-part ";
@@ -83,6 +83,20 @@ pub fn push_row(buf: &mut Vec<u8>, sweep: &Sweep, i: usize, cell: &Cell, fmt: &m
         buf.extend_from_slice(proof.to_string().as_bytes());
     } else {
         buf.push(b',');
+    }
+    if let Some(s) = &cell.summary {
+        buf.push(b',');
+        if let Some(n) = s.updates {
+            buf.extend_from_slice(n.to_string().as_bytes());
+        }
+        buf.push(b',');
+        push_opt(buf, s.update_rate, fmt);
+        for v in [s.iae, s.ise, s.final_error] {
+            buf.push(b',');
+            push_f64(buf, v, fmt);
+        }
+    } else {
+        buf.extend_from_slice(b",,,,,");
     }
     buf.push(b'\n');
 }
@@ -468,8 +482,13 @@ pub fn merge(parts: &[(String, Vec<u8>)]) -> Result<Merged, AtlasError> {
 fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
     let fields: Vec<&str> = line.split(',').collect();
     let axes = if sweep.y.is_some() { 2 } else { 1 };
-    if fields.len() != axes + 13 {
-        return Err(format!("{} fields, expected {}", fields.len(), axes + 13));
+    let columns = METRIC_COLUMNS.split(',').count();
+    if fields.len() != axes + columns {
+        return Err(format!(
+            "{} fields, expected {}",
+            fields.len(),
+            axes + columns
+        ));
     }
     let num = |s: &str| -> Result<f64, String> {
         match s.parse::<f64>() {
@@ -510,7 +529,11 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
     } else {
         // Times, fractions, efforts, speeds and ratios are never negative.
         let names = METRIC_COLUMNS.split(',').collect::<Vec<_>>();
-        for (k, name) in names.iter().enumerate().take(11).skip(1) {
+        // (The verdicts at 11 and 12 are not numbers.)
+        for (k, name) in names.iter().enumerate().skip(1) {
+            if k == 11 || k == 12 {
+                continue;
+            }
             if let Some(v) = opt(f[k])? {
                 if v < 0.0 || (*name == "active_fraction" && v > 1.0) {
                     let range = if *name == "active_fraction" {
@@ -537,6 +560,19 @@ fn parse_row(sweep: &Sweep, i: usize, line: &str) -> Result<Cell, String> {
             worst_ratio: opt(f[10])?,
             holds_printed: holds.is_some_and(|h| h[0]),
             holds_proof: holds.is_some_and(|h| h[1]),
+            updates: if f[13].is_empty() {
+                None
+            } else {
+                Some(
+                    f[13]
+                        .parse()
+                        .map_err(|_| format!("`{}` is not a count", f[13]))?,
+                )
+            },
+            update_rate: opt(f[14])?,
+            iae: num(f[15])?,
+            ise: num(f[16])?,
+            final_error: num(f[17])?,
         })
     };
     // The status agrees with the times, as `sweep` derives it.

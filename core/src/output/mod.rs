@@ -584,8 +584,9 @@ pub fn theorem_json(th: &crate::sim::TheoremCheck) -> serde_json::Value {
     })
 }
 
-/// The summary of a run (metrics, theorem check, contractions) as JSON.
-pub fn summary_json(run: &Run) -> serde_json::Value {
+/// The summary of a run over the horizon `t_end` (metrics, theorem check,
+/// contractions) as JSON.
+pub fn summary_json(run: &Run, t_end: f64) -> serde_json::Value {
     use serde_json::json;
     let m = &run.metrics;
     let th = &run.theorem;
@@ -626,6 +627,11 @@ pub fn summary_json(run: &Run) -> serde_json::Value {
             "saturated_fraction": m.saturated_fraction,
             "peak_v_commanded": m.peak_v_commanded,
             "peak_omega_commanded": m.peak_omega_commanded,
+            "updates": m.updates,
+            "update_rate": opt(m.update_rate(t_end)),
+            "iae": m.iae,
+            "ise": m.ise,
+            "final_error": m.final_error,
         },
         "theorem": theorem_json(th),
         "contraction": {

@@ -20,6 +20,7 @@ use glam::DVec2;
 
 use super::hybrid::accumulate::{Output, Settle};
 use super::hybrid::events::illinois;
+use super::hybrid::FINAL_WINDOW;
 use super::hybrid::{
     Finite, Metrics, Run, Sample, SampleSink, SimError, SimOptions, SolverStats, Transition,
 };
@@ -131,6 +132,95 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
         executed,
         mode,
         saturated,
+    }
+}
+
+/// How closely, relatively, the Lobatto and the Kronrod values of a piece
+/// must agree. Their difference is about the error of the Lobatto rule
+/// (degree 5); the Kronrod value kept (degree 9) is far closer: by
+/// QUADPACK's rule of thumb, (200·1e-10)^1.5 ≈ 3e-12 relative, and on the
+/// shipped digital presets a 1e-13 agreement changes no result by more
+/// than an ulp (at 2.5 times the evaluations).
+const QUADRATURE_RTOL: f64 = 1e-10;
+
+/// The most evaluations of |ẽ| the error quadratures spend on one arc (a
+/// kink of |ẽ| at ẽ = 0 is where they would go deep): past it, each piece
+/// takes its Kronrod value.
+const QUADRATURE_NODES: u32 = 5 * 256;
+
+/// ∫|ẽ| dt, ∫|ẽ|² dt and the max of |ẽ| at the nodes in the final window.
+#[derive(Clone, Copy, Default)]
+struct ErrorIntegrals {
+    iae: f64,
+    ise: f64,
+    peak: f64,
+}
+
+/// The error integrals over [a, b] with `error(t)` = |ẽ(t)| and its values
+/// `ea`, `eb` at the ends, by Gander and Gautschi's adaptive Lobatto rule:
+/// the 4-point Gauss–Lobatto rule (nodes ±1, ±1/√5) and its 7-point
+/// Kronrod extension (±√(2/3), 0 added; exact to degree 9) share the ends,
+/// so a piece costs 5 evaluations and its halves reuse its ends and middle.
+/// A piece is bisected where the two differ by more than `QUADRATURE_RTOL`
+/// of the integral plus the rounding of |ẽ| (64 ulp of `scale`, the size of
+/// the positions ẽ is the difference of, over the piece), while `budget`
+/// evaluations last. `peak`: the max of |ẽ| at the interior nodes in
+/// [window, ∞) (0 if none).
+fn error_quadrature(
+    error: &dyn Fn(f64) -> f64,
+    (a, ea): (f64, f64),
+    (b, eb): (f64, f64),
+    window: f64,
+    scale: f64,
+    budget: &mut u32,
+) -> ErrorIntegrals {
+    let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+    let alpha = (2.0f64 / 3.0).sqrt();
+    let beta = 1.0 / 5.0f64.sqrt();
+    let ts = [
+        mid - alpha * half,
+        mid - beta * half,
+        mid,
+        mid + beta * half,
+        mid + alpha * half,
+    ];
+    let es = ts.map(error);
+    *budget = budget.saturating_sub(5);
+    let peak = ts
+        .iter()
+        .zip(es)
+        .filter(|(t, _)| **t >= window)
+        .fold(0.0f64, |m, (_, e)| m.max(e));
+    let largest = es.iter().fold(ea.max(eb), |m, &e| m.max(e));
+    // Lobatto (ends 1/6, ±1/√5 5/6) and Kronrod (ends 77, ±√(2/3) 432,
+    // ±1/√5 625, 0 672, over 1470), both for [−1, 1].
+    let rules = |f: &dyn Fn(f64) -> f64| {
+        let lobatto = (f(ea) + f(eb) + 5.0 * (f(es[1]) + f(es[3]))) / 6.0;
+        let kronrod = (77.0 * (f(ea) + f(eb))
+            + 432.0 * (f(es[0]) + f(es[4]))
+            + 625.0 * (f(es[1]) + f(es[3]))
+            + 672.0 * f(es[2]))
+            / 1470.0;
+        (half * lobatto, half * kronrod)
+    };
+    let (l1, k1) = rules(&|e| e);
+    let (l2, k2) = rules(&|e| e * e);
+    let rounding = 64.0 * f64::EPSILON * scale * (b - a);
+    let close = |l: f64, k: f64, floor: f64| (k - l).abs() <= QUADRATURE_RTOL * k.abs() + floor;
+    let settled = close(l1, k1, rounding) && close(l2, k2, rounding * 2.0 * largest);
+    if *budget < 10 || settled || mid <= a || mid >= b {
+        return ErrorIntegrals {
+            iae: k1,
+            ise: k2,
+            peak,
+        };
+    }
+    let left = error_quadrature(error, (a, ea), (mid, es[2]), window, scale, budget);
+    let right = error_quadrature(error, (mid, es[2]), (b, eb), window, scale, budget);
+    ErrorIntegrals {
+        iae: left.iae + right.iae,
+        ise: left.ise + right.ise,
+        peak: peak.max(left.peak).max(right.peak),
     }
 }
 
@@ -259,6 +349,7 @@ impl Loop<'_> {
             efforts: [self.metrics.effort_l2, self.metrics.effort_l1],
         }
         .check(t1)?;
+        self.accumulate_error(t0, t1, e_end);
         self.scan(u, (t0, self.e), (t1, e_end));
         // Samples in [t0, t1), from the closed form.
         out.emit_until(t1, false, |ts| self.sample(ts));
@@ -269,6 +360,36 @@ impl Loop<'_> {
         self.t = t1;
         self.segments += 1;
         Ok(())
+    }
+
+    /// Adds the current arc from `t0` (its start) to `t1` (error `e_end`
+    /// there) to IAE = ∫|ẽ| dt, ISE = ∫|ẽ|² dt and `final_error`. The
+    /// integrals are adaptive Lobatto–Kronrod quadratures of the closed-form
+    /// error |ẽ| = |P − N| ([`error_quadrature`]); `final_error` is the max
+    /// of |ẽ| over the arc's points in [0.9 t_end, t_end] that are looked
+    /// at: its end, the window's start where it falls on the arc, and the
+    /// nodes.
+    fn accumulate_error(&mut self, t0: f64, t1: f64, e_end: DVec2) {
+        let window = FINAL_WINDOW * self.opts.t_end;
+        let reference = &self.problem.reference;
+        let d = self.problem.robot.d;
+        let error = |t: f64| {
+            let (pose, heading) = self.state_at(t);
+            (reference.position(t) - (pose.m + heading * d)).length()
+        };
+        let mut peak = if t1 >= window { e_end.length() } else { 0.0 };
+        if t0 < window && window < t1 {
+            peak = peak.max(error(window));
+        }
+        // ẽ is a difference of positions of this size: its rounding.
+        let scale = reference.position(t0).length() + self.pose.m.length() + d.abs();
+        let mut budget = QUADRATURE_NODES;
+        let ends = ((t0, self.e.length()), (t1, e_end.length()));
+        let q = error_quadrature(&error, ends.0, ends.1, window, scale, &mut budget);
+        let m = &mut self.metrics;
+        m.iae += q.iae;
+        m.ise += q.ise;
+        m.final_error = m.final_error.max(peak).max(q.peak);
     }
 
     /// Looks along the current arc from `a` to `b` (times with their true

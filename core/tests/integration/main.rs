@@ -9,6 +9,7 @@ mod accuracy;
 mod closed_form;
 mod digital_metrics;
 mod disturbance_rate;
+mod error_metrics;
 mod event_location;
 mod fuzz_corpus;
 mod limits;

@@ -423,6 +423,32 @@ impl<'a> Integration<'a> {
             metrics.time_saturated += t1 - step.t0;
         }
         let first = if probes.has_start { 0 } else { 1 };
+        // IAE and ISE: Boole's rule (exact to degree 5, like the step) on
+        // |ẽ| at the probes, equally spaced over the step on the solution.
+        let span = t1 - step.t0;
+        let (mut iae, mut ise) = (0.0, 0.0);
+        for (p, w) in probes.points.iter().zip(BOOLE) {
+            let e2 = p.kin.e.length_squared();
+            iae += w * e2.sqrt();
+            ise += w * e2;
+        }
+        metrics.iae += span * iae;
+        metrics.ise += span * ise;
+        // final_error: the probes in the window, and its start where it
+        // falls inside this step (the step's start, a probe point of the
+        // step before, is counted there).
+        let window = FINAL_WINDOW * self.opts.t_end;
+        if t1 >= window {
+            if step.t0 < window {
+                let e = sim.kinematics(window, &step.dense_at(window)).e.length();
+                metrics.final_error = metrics.final_error.max(e);
+            }
+            for p in &probes.points[first..] {
+                if p.t >= window {
+                    metrics.final_error = metrics.final_error.max(p.kin.e.length());
+                }
+            }
+        }
         for p in &probes.points[first..] {
             metrics.peak_v = metrics.peak_v.max(p.u.v.abs());
             metrics.peak_omega = metrics.peak_omega.max(p.u.omega.abs());
@@ -468,6 +494,11 @@ impl<'a> Integration<'a> {
         let m = &mut self.metrics;
         m.effort_l2 = y[EFFORT_L2];
         m.effort_l1 = y[EFFORT_L1];
+        if t >= FINAL_WINDOW * self.opts.t_end {
+            m.final_error = m.final_error.max(p_end.kin.e.length());
+        }
+        // A continuous-time law sends no discrete commands.
+        m.updates = None;
         m.settling_time = self.settle.result();
         let total: f64 = m.time_in_mode.iter().sum();
         m.active_fraction = if total > 0.0 {
@@ -507,6 +538,19 @@ pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sampl
         mode: regime.mode(),
     }
 }
+
+/// Boole's rule on [0, 1] at s = 0, 1/4, 1/2, 3/4, 1 (exact to degree 5).
+const BOOLE: [f64; PROBES + 1] = [
+    7.0 / 90.0,
+    32.0 / 90.0,
+    12.0 / 90.0,
+    32.0 / 90.0,
+    7.0 / 90.0,
+];
+const _: () = assert!(PROBES == 4, "Boole's rule needs the 5 probes");
+
+/// `final_error` is the max of |ẽ| over [FINAL_WINDOW·t_end, t_end].
+pub(crate) const FINAL_WINDOW: f64 = 0.9;
 
 /// More mode changes than this within the guard's window are Zeno behaviour.
 const ZENO_BURST: usize = 64;

@@ -23,6 +23,8 @@ pub(crate) mod events;
 mod integrate;
 mod regime;
 
+pub(crate) use integrate::FINAL_WINDOW;
+
 use glam::DVec2;
 
 use super::model::{Input, Mode, Problem};
@@ -195,12 +197,22 @@ pub struct Metrics {
     /// event-triggered control the triggers and window boundaries), for the
     /// impulsive law the impulses; `None` for a continuous-time law.
     pub updates: Option<u64>,
-    /// IAE = ∫ |ẽ| dt over [0, t_end], integrated with the solution.
+    /// IAE = ∫ |ẽ| dt over [0, t_end], integrated with the solution: in
+    /// continuous time by Boole's rule on each accepted step (exact to
+    /// degree 5, like the step) over the points where the step is probed
+    /// for events, on its dense output; under a digital controller by
+    /// adaptive Lobatto–Kronrod quadrature of the exact arcs.
     pub iae: f64,
-    /// ISE = ∫ |ẽ|² dt over [0, t_end], integrated with the solution.
+    /// ISE = ∫ |ẽ|² dt over [0, t_end], integrated like `iae`.
     pub ise: f64,
     /// max |ẽ| over the last 10 % of the horizon, [0.9 t_end, t_end]: the
-    /// ultimate bound of a law that does not converge to zero.
+    /// ultimate bound of a law that does not converge to zero. In
+    /// continuous time, over the points where `peak_v` is taken (step
+    /// ends and the probes between) that lie in the window, its start and
+    /// the end point; under a digital controller, over the ends of the arcs
+    /// between input changes, the window's start and the nodes of the IAE
+    /// quadrature in the window. Like `peak_v`, the continuous maximum can
+    /// lie between these points, a little higher.
     pub final_error: f64,
 }
 
