@@ -117,6 +117,22 @@ fn theorem_text_flips_with_the_period_and_counts_periods() {
         .any(|(_, l)| l.contains("break the printed bound") && !l.starts_with("0 of")));
 }
 
+/// The theorem panel says plainly that Theorem 1 does not cover
+/// `controller.inside = "intermittent"`, and only then.
+#[test]
+fn theorem_text_says_the_intermittent_inside_law_is_not_covered() {
+    let says = |model: &Model| {
+        theorem_text(model.problem(), model.run.as_ref())
+            .lines
+            .iter()
+            .any(|(_, l)| l.contains("Theorem 1 does not cover controller.inside"))
+    };
+    let mut model = Model::new(Scenario::paper());
+    assert!(!says(&model));
+    model.edit(|p| p.controller.inside = intertrack::sim::InsideLaw::Intermittent);
+    assert!(says(&model));
+}
+
 #[test]
 fn retuning_keeps_the_playback_time() {
     let mut model = intermittent();

@@ -32,6 +32,7 @@ pub const KNOWN_KEYS: &[&str] = &[
     "controller.k2",
     "controller.rho",
     "controller.set",
+    "controller.inside",
     "schedule.kind",
     "schedule.period",
     "schedule.width",
@@ -215,6 +216,7 @@ struct FileController {
     k2: f64,
     rho: f64,
     set: Option<String>,
+    inside: Option<String>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -455,13 +457,31 @@ impl FileScenario {
                 ))
             }
         };
+        let inside = match k.inside.as_deref().unwrap_or("continuous") {
+            "continuous" => crate::sim::InsideLaw::Continuous,
+            "intermittent" => crate::sim::InsideLaw::Intermittent,
+            other => {
+                return Err(c.fail(
+                    "controller.inside",
+                    format!("\"{other}\""),
+                    "must be \"continuous\" ((3.1) inside Ωρ, the paper) or \"intermittent\" ((3.2)'s windows inside Ωρ too)",
+                ))
+            }
+        };
+        if kind == ControllerKind::Continuous && inside == crate::sim::InsideLaw::Intermittent {
+            return Err(c.fail(
+                "controller.inside",
+                "\"intermittent\"",
+                "does not apply to controller kind `continuous` (the baseline applies (3.1) everywhere, with no schedule); use controller.kind = \"intermittent\"",
+            ));
+        }
         let controller = Controller {
             kind,
             k1: c.positive("controller.k1", k.k1)?,
             k2: c.positive("controller.k2", k.k2)?,
             rho: c.positive("controller.rho", k.rho)?,
             set,
-            inside: crate::sim::InsideLaw::Continuous,
+            inside,
         };
 
         // Schedule.
@@ -852,6 +872,11 @@ pub(super) fn to_toml(s: &Scenario) -> String {
         c.rho,
         c.set.as_str()
     );
+    // Written only where it is not the default, so that the TOML of every
+    // scenario without it is as before.
+    if c.inside == crate::sim::InsideLaw::Intermittent {
+        out.push_str("inside = \"intermittent\"\n");
+    }
     out.push_str("\n[schedule]\n");
     match &p.schedule {
         Schedule::Periodic { period, width } => {

@@ -106,7 +106,10 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
     let c = &problem.controller;
     let kin = Kinematics::new(&problem.reference, d, t, measured.m, measured.theta);
     let inside = c.set.g(c.rho, kin.e) <= 0.0;
-    let (commanded, mode) = if inside {
+    // Under `controller.inside = "intermittent"` the schedule acts in the
+    // set too: its on-windows are labelled `inside` there.
+    let scheduled_inside = inside && c.inside == super::model::InsideLaw::Intermittent;
+    let (commanded, mode) = if inside && !scheduled_inside {
         (Input::gain_law(c.k1, c.k2, d, &kin), Mode::Inside)
     } else if c.kind == ControllerKind::Continuous {
         (Input::gain_law(c.k1, c.k2, d, &kin), Mode::On)
@@ -118,7 +121,8 @@ fn command(problem: &Problem, digital: &Digital, j: u64, true_pose: Pose) -> Com
         let width = s.width(k);
         if phase < width - 1e-9 * period {
             let g = 1.0 / width;
-            (Input::gain_law(c.k1 * g, c.k2 * g, d, &kin), Mode::On)
+            let mode = if inside { Mode::Inside } else { Mode::On };
+            (Input::gain_law(c.k1 * g, c.k2 * g, d, &kin), mode)
         } else {
             (Input::ZERO, Mode::Off)
         }

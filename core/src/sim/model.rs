@@ -113,7 +113,9 @@ pub enum Mode {
     /// Outside the set, control interval [kT, kT+Δ_k): gains k/Δ_k. For the
     /// continuous baseline, (3.1) with the error outside the set.
     On,
-    /// Outside the set, rest interval [kT+Δ_k, (k+1)T): v = ω = 0.
+    /// Outside the set, rest interval [kT+Δ_k, (k+1)T): v = ω = 0. Under
+    /// [`InsideLaw::Intermittent`] every rest, inside the set too (where
+    /// `Inside` then labels the control intervals).
     Off,
     /// On the boundary of the box, sliding along a face (Filippov solution).
     Sliding,

@@ -9,7 +9,7 @@
 //! for every period spent wholly outside the switching set, with
 //! `σ = 2 min(k1, |d|k2) − 4 ρ v_max T`.
 
-use super::model::{Problem, SwitchingSet};
+use super::model::{ControllerKind, InsideLaw, Problem, SwitchingSet};
 
 /// The two readings of condition (3.3) and what follows from them.
 ///
@@ -74,6 +74,13 @@ impl TheoremCheck {
                 "(3.3) fails: 2ρv_maxT = {lhs:.6} ≥ max(k1, |d|k2) = {rhs_printed:.6}; \
                  Theorem 1 says nothing about this setting"
             ));
+        }
+        if c.kind == ControllerKind::Intermittent && c.inside == InsideLaw::Intermittent {
+            warnings.push(
+                "Theorem 1 does not cover controller.inside = \"intermittent\": inside Ωρ \
+                 (3.2)'s windows act too, so the error converges to a bound, not to 0"
+                    .to_string(),
+            );
         }
         if c.set == SwitchingSet::Box {
             warnings.push(
@@ -294,5 +301,23 @@ mod tests {
             "{:?}",
             check.warnings
         );
+    }
+
+    /// `controller.inside = "intermittent"` is beyond Theorem 1, and said
+    /// to be; the default is not.
+    #[test]
+    fn the_intermittent_inside_law_is_beyond_the_theorem() {
+        let covers = |p: &Problem| {
+            !TheoremCheck::evaluate(p)
+                .warnings
+                .iter()
+                .any(|w| w.contains("Theorem 1 does not cover controller.inside"))
+        };
+        let mut p = line_problem(0.5, 2.0, 0.5, SwitchingSet::Disc);
+        assert!(covers(&p));
+        p.controller.inside = crate::sim::InsideLaw::Intermittent;
+        assert!(!covers(&p));
+        let w = TheoremCheck::evaluate(&p).warnings;
+        assert!(w[0].contains("converges to a bound, not to 0"), "{w:?}");
     }
 }

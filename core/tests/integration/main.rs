@@ -12,6 +12,7 @@ mod disturbance_rate;
 mod error_metrics;
 mod event_location;
 mod fuzz_corpus;
+mod inside_law;
 mod limits;
 mod properties;
 // The independent reference integrator; not every test uses every item.

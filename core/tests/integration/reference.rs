@@ -82,10 +82,14 @@ pub enum RefSet {
 
 /// `Intermittent`: inside law in S, on/off laws by the schedule outside S.
 /// `Continuous`: inside law everywhere (mode "inside" in S, "on" outside).
+/// `IntermittentEverywhere`: the on/off laws by the schedule in S too
+/// (`controller.inside = "intermittent"`; mode "inside" in S while on,
+/// "off" in every rest, "on" outside while on).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum RefController {
     Intermittent,
     Continuous,
+    IntermittentEverywhere,
 }
 
 /// Everything that defines one closed-loop run.
@@ -354,30 +358,38 @@ impl<'a> Sys<'a> {
         Some((self.p.k1, self.p.k2))
     }
 
+    /// The gains of the law used in S: (3.1)'s, or the schedule's.
+    fn gains_inside(&self, ph: Phase) -> Option<(f64, f64)> {
+        match self.p.controller {
+            RefController::IntermittentEverywhere => self.gains_out(ph),
+            _ => self.gains_in(),
+        }
+    }
+
     fn gains_out(&self, ph: Phase) -> Option<(f64, f64)> {
         match (self.p.controller, ph.on) {
             (RefController::Continuous, _) => self.gains_in(),
-            (RefController::Intermittent, true) => {
+            (RefController::Intermittent | RefController::IntermittentEverywhere, true) => {
                 Some((self.p.k1 / ph.width, self.p.k2 / ph.width))
             }
-            (RefController::Intermittent, false) => None,
+            (RefController::Intermittent | RefController::IntermittentEverywhere, false) => None,
         }
     }
 
     /// Outward normal components `(a_in, a_out) = (n·ė_in, n·ė_out)`.
     fn rates(&self, t: f64, s: &State, n: [f64; 2], ph: Phase) -> (f64, f64) {
-        let fi = self.field(t, s, self.gains_in());
+        let fi = self.field(t, s, self.gains_inside(ph));
         let fo = self.field(t, s, self.gains_out(ph));
         (n[0] * fi[0] + n[1] * fi[1], n[0] * fo[0] + n[1] * fo[1])
     }
 
     fn rhs(&self, t: f64, s: &State, mode: Mode, ph: Phase) -> State {
         match mode {
-            Mode::Inside => self.field(t, s, self.gains_in()),
+            Mode::Inside => self.field(t, s, self.gains_inside(ph)),
             Mode::Outside => self.field(t, s, self.gains_out(ph)),
             Mode::Sliding { c, sg } => {
                 // ė is affine in (v, ω): blending the controls = blending the fields.
-                let fi = self.field(t, s, self.gains_in());
+                let fi = self.field(t, s, self.gains_inside(ph));
                 let fo = self.field(t, s, self.gains_out(ph));
                 let (ai, ao) = (sg * fi[c], sg * fo[c]);
                 let al = if ao != ai { ao / (ao - ai) } else { 0.5 };
@@ -459,6 +471,11 @@ impl<'a> Sys<'a> {
 
     fn label(&self, mode: Mode, ph: Phase) -> &'static str {
         match mode {
+            Mode::Inside
+                if self.p.controller == RefController::IntermittentEverywhere && !ph.on =>
+            {
+                "off"
+            }
             Mode::Inside => "inside",
             Mode::Sliding { .. } => "sliding",
             Mode::Outside if ph.on || self.p.controller == RefController::Continuous => "on",

@@ -79,7 +79,13 @@ impl<'a> Integration<'a> {
             metrics.first_entry = Some(0.0);
         }
         let watch = match regime {
-            Regime::Outside { k: 0, on: true, .. } => Some((0, kin0.lyapunov())),
+            Regime::Outside { k: 0, on: true, .. }
+            | Regime::Windows {
+                k: 0,
+                on: true,
+                inside: false,
+                ..
+            } => Some((0, kin0.lyapunov())),
             _ => None,
         };
         let f0 = sim.field(0.0, &y, regime);
@@ -290,6 +296,19 @@ impl<'a> Integration<'a> {
             Regime::Inside => self.sim.decide_on_boundary(t_ev, &self.y, true),
             Regime::Outside { .. } => self.sim.decide_on_boundary(t_ev, &self.y, false),
             Regime::Continuous { inside } => Regime::Continuous { inside: !inside }.into(),
+            // The same law on both sides: only the label changes.
+            Regime::Windows {
+                k,
+                on,
+                inv_width,
+                inside,
+            } => Regime::Windows {
+                k,
+                on,
+                inv_width,
+                inside: !inside,
+            }
+            .into(),
             // Decide by the event that fired, not by re-reading signs that
             // are zero up to rounding at the root.
             Regime::Sliding {
@@ -376,6 +395,43 @@ impl<'a> Integration<'a> {
                     }
                 }
             }
+            Regime::Windows {
+                k,
+                on: true,
+                inv_width,
+                inside,
+            } => Regime::Windows {
+                k,
+                on: false,
+                inv_width,
+                inside,
+            },
+            Regime::Windows {
+                k,
+                on: false,
+                inside,
+                ..
+            } => {
+                // As outside: a period begun outside the set is watched.
+                let v_now = self.sim.kinematics(t, &y).lyapunov();
+                if let Some((kw, v0)) = self.watch {
+                    if kw == k && v0 > 0.0 {
+                        self.contractions.push(PeriodContraction {
+                            k,
+                            ratio: v_now / v0,
+                            bound_proof: (-self.theorem.sigma_proof).exp(),
+                            bound_printed: (-self.theorem.sigma_printed).exp(),
+                        });
+                    }
+                }
+                self.watch = (!inside).then_some((k + 1, v_now));
+                Regime::Windows {
+                    k: k + 1,
+                    on: true,
+                    inv_width: 1.0 / s.width(k + 1),
+                    inside,
+                }
+            }
             regime @ (Regime::Inside | Regime::Continuous { .. }) => regime,
         };
         self.change_regime(next, true)
@@ -395,7 +451,10 @@ impl<'a> Integration<'a> {
         if refresh {
             self.sim.refresh_sat(t, &self.y, next);
         }
-        if !matches!(next, Regime::Outside { .. }) {
+        if !matches!(
+            next,
+            Regime::Outside { .. } | Regime::Windows { inside: false, .. }
+        ) {
             self.watch = None;
         }
         if self.metrics.first_entry.is_none() && next.in_set() {

@@ -115,7 +115,10 @@ pub struct Transition {
 impl Transition {
     /// Whether the error crosses the boundary of Ωρ here: from inside to
     /// the intermittent law outside, or back (not an on/off switch, and not
-    /// into or out of sliding on the boundary).
+    /// into or out of sliding on the boundary). Under
+    /// `controller.inside = "intermittent"`, where `off` labels the rests
+    /// inside the set too, an `off` → `inside` at kT within the set reads as
+    /// one as well.
     ///
     /// ```
     /// use glam::DVec2;

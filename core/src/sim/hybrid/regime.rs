@@ -5,7 +5,7 @@
 use glam::DVec2;
 
 use crate::sim::model::{
-    error_rate, ControllerKind, Input, Kinematics, Mode, Problem, SwitchingSet,
+    error_rate, ControllerKind, Input, InsideLaw, Kinematics, Mode, Problem, SwitchingSet,
 };
 use crate::sim::robot::{Actuators, Disturbance, SatPattern, SAT_EVENT_FNS};
 use crate::sim::solver::{State, EFFORT_L1, EFFORT_L2, THETA, X_M, Y_M};
@@ -58,6 +58,16 @@ pub(super) enum Regime {
     },
     /// Continuous baseline; `inside` only labels the mode.
     Continuous { inside: bool },
+    /// `controller.inside = "intermittent"`: (3.2) of period k, on or off,
+    /// wherever the error is; `inside` (the error is in the set) only labels
+    /// the mode and the set's events. Both sides use the same law, so the
+    /// boundary has nothing to slide on.
+    Windows {
+        k: u64,
+        on: bool,
+        inv_width: f64,
+        inside: bool,
+    },
 }
 
 impl Regime {
@@ -65,16 +75,19 @@ impl Regime {
     pub(super) fn in_set(self) -> bool {
         matches!(
             self,
-            Regime::Inside | Regime::Sliding { .. } | Regime::Continuous { inside: true }
+            Regime::Inside
+                | Regime::Sliding { .. }
+                | Regime::Continuous { inside: true }
+                | Regime::Windows { inside: true, .. }
         )
     }
 
     /// (on, 1/Δ_k) of the outside law this regime uses ((false, 0) if none).
     pub(super) fn outside_law(self) -> (bool, f64) {
         match self {
-            Regime::Outside { on, inv_width, .. } | Regime::Sliding { on, inv_width, .. } => {
-                (on, inv_width)
-            }
+            Regime::Outside { on, inv_width, .. }
+            | Regime::Sliding { on, inv_width, .. }
+            | Regime::Windows { on, inv_width, .. } => (on, inv_width),
             Regime::Inside | Regime::Continuous { .. } => (false, 0.0),
         }
     }
@@ -86,6 +99,11 @@ impl Regime {
             Regime::Outside { on: true, .. } => Mode::On,
             Regime::Outside { on: false, .. } => Mode::Off,
             Regime::Sliding { .. } => Mode::Sliding,
+            // In the set: `inside` while the gains act, `off` in the rests
+            // (so that active_fraction counts them as inactive).
+            Regime::Windows { on: false, .. } => Mode::Off,
+            Regime::Windows { inside: true, .. } => Mode::Inside,
+            Regime::Windows { inside: false, .. } => Mode::On,
         }
     }
 }
@@ -234,7 +252,9 @@ impl<'a> Simulator<'a> {
     pub(super) fn saturated(&self, regime: Regime) -> bool {
         match regime {
             Regime::Inside | Regime::Continuous { .. } => self.sat.inner.biting(),
-            Regime::Outside { on, .. } => on && self.sat.outer.biting(),
+            Regime::Outside { on, .. } | Regime::Windows { on, .. } => {
+                on && self.sat.outer.biting()
+            }
             Regime::Sliding { on, .. } => {
                 self.sat.inner.biting() || (on && self.sat.outer.biting())
             }
@@ -325,7 +345,9 @@ impl<'a> Simulator<'a> {
     pub(super) fn input(&self, t: f64, kin: &Kinematics, regime: Regime) -> (Input, Input) {
         match regime {
             Regime::Inside | Regime::Continuous { .. } => self.applied_in(kin),
-            Regime::Outside { on, inv_width, .. } => self.applied_out(kin, on, inv_width),
+            Regime::Outside { on, inv_width, .. } | Regime::Windows { on, inv_width, .. } => {
+                self.applied_out(kin, on, inv_width)
+            }
             Regime::Sliding {
                 face,
                 on,
@@ -396,7 +418,7 @@ impl<'a> Simulator<'a> {
         v[n..].fill(-1.0);
         thr[SAT_BASE..].fill(SAT_EPS);
         let (on, inv_width) = regime.outside_law();
-        if !matches!(regime, Regime::Outside { .. }) {
+        if !matches!(regime, Regime::Outside { .. } | Regime::Windows { .. }) {
             let e = a.pattern_events(self.sat.inner, self.inside_law(&p.kin));
             v[SAT_BASE..SAT_BASE + SAT_EVENT_FNS].copy_from_slice(&e);
         }
@@ -416,12 +438,16 @@ impl<'a> Simulator<'a> {
         let mut v = [0.0; MAX_EVENT_FNS];
         let mut thr = [0.0; MAX_EVENT_FNS];
         match regime {
-            Regime::Inside | Regime::Continuous { inside: true } => {
+            Regime::Inside
+            | Regime::Continuous { inside: true }
+            | Regime::Windows { inside: true, .. } => {
                 v[0] = self.g(p.kin.e);
                 thr[0] = G_EPS;
                 (v, thr, 1)
             }
-            Regime::Outside { .. } | Regime::Continuous { inside: false } => {
+            Regime::Outside { .. }
+            | Regime::Continuous { inside: false }
+            | Regime::Windows { inside: false, .. } => {
                 v[0] = -self.g(p.kin.e);
                 thr[0] = G_EPS;
                 (v, thr, 1)
@@ -557,6 +583,14 @@ impl<'a> Simulator<'a> {
         if self.problem.controller.kind == ControllerKind::Continuous {
             return Regime::Continuous { inside: g <= 0.0 };
         }
+        if self.problem.controller.inside == InsideLaw::Intermittent {
+            return Regime::Windows {
+                k: 0,
+                on: true,
+                inv_width: 1.0 / self.problem.schedule.width(0),
+                inside: g <= 0.0,
+            };
+        }
         if g < -G_EPS {
             Regime::Inside
         } else if g > G_EPS {
@@ -575,7 +609,9 @@ impl<'a> Simulator<'a> {
     pub(super) fn breakpoint(&self, regime: Regime) -> f64 {
         let s = &self.problem.schedule;
         match regime {
-            Regime::Outside { k, on, .. } | Regime::Sliding { k, on, .. } => {
+            Regime::Outside { k, on, .. }
+            | Regime::Sliding { k, on, .. }
+            | Regime::Windows { k, on, .. } => {
                 if on {
                     s.on_end(k)
                 } else {
