@@ -118,18 +118,6 @@ pub(super) fn metrics_panel(ui: &mut Ui, model: &Model) {
             row("time sliding", &|r| {
                 format!("{:.2} s", r.metrics.sliding_time())
             });
-            row("IAE ∫ |e| dt", &|r| format!("{:.4} m·s", r.metrics.iae));
-            row("ISE ∫ |e|² dt", &|r| {
-                format!("{:.4} m²·s", r.metrics.ise)
-            });
-            row("final error (last 10 %)", &|r| {
-                format!("{:.3e} m", r.metrics.final_error)
-            });
-            row("updates", &|r| {
-                r.metrics
-                    .updates
-                    .map_or_else(|| "—".to_string(), |n| n.to_string())
-            });
             if crate::ui::robot::is_real(model.problem()) {
                 row("time saturated", &|r| {
                     format!(
@@ -139,6 +127,18 @@ pub(super) fn metrics_panel(ui: &mut Ui, model: &Model) {
                     )
                 });
             }
+            row("IAE ∫ |e| dt", &|r| format!("{:.4} m·s", r.metrics.iae));
+            row("ISE ∫ |e|² dt", &|r| {
+                format!("{:.4} m²·s", r.metrics.ise)
+            });
+            row("final error", &|r| {
+                format!("{:.3e} m", r.metrics.final_error)
+            });
+            row("updates", &|r| {
+                r.metrics
+                    .updates
+                    .map_or_else(|| "—".to_string(), |n| n.to_string())
+            });
         });
     super::robot::comparison_ui(ui, model);
 }
