@@ -213,7 +213,6 @@ fn the_continuous_time_rows_are_the_ideal_laws() {
 }
 
 #[test]
-#[ignore = "needs controller.inside, digital.trigger = event and schedule.kind = impulsive (issue 21 merge)"]
 fn the_other_variants_equal_simulate_json_too() {
     let ts = "digital.sample_period=0.001".to_string();
     assert_rows_equal_simulate(
@@ -273,7 +272,6 @@ fn the_other_variants_equal_simulate_json_too() {
 }
 
 #[test]
-#[ignore = "needs the six variants and the update_rate and iae metrics (issue 21 merge)"]
 fn by_default_all_six_run_on_update_rate_and_iae() {
     let o = intertrack(&[
         "compare", "-q", "--set", "theta0=2", "--t-end", "4", "--out", "-",
@@ -315,7 +313,6 @@ fn by_default_all_six_run_on_update_rate_and_iae() {
 }
 
 #[test]
-#[ignore = "needs the update_rate metric (issue 21 merge)"]
 fn continuous_time_leaves_the_update_rate_of_the_ideal_laws_empty() {
     let o = intertrack(&[
         "compare",

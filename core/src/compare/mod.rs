@@ -660,7 +660,7 @@ mod tests {
             let s = Scenario::from_toml_str(PAPER_TOML, "paper.toml", &sets).unwrap();
             let made = scenario(&plan, row).unwrap().unwrap();
             assert_eq!((&made.problem, &made.options), (&s.problem, &s.options));
-            let want = CellSummary::of(&simulate(&s.problem, &s.options).unwrap());
+            let want = CellSummary::of(&simulate(&s.problem, &s.options).unwrap(), s.options.t_end);
             assert_eq!(row.cell.summary.as_ref(), Some(&want), "{}", row.variant);
         }
         // The variants differ where their laws do.
@@ -734,7 +734,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "needs controller.inside (issue 21 merge)"]
     fn intermittent_everywhere_differs_from_the_paper_inside_the_set() {
         let (paper, v) = against_paper("intermittent-everywhere");
         assert_ne!(paper.cell.summary, v.cell.summary);
@@ -743,7 +742,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "needs digital.trigger = event (issue 21 merge)"]
     fn event_triggering_is_its_own_variant_and_sweeps_along_sigma() {
         let (paper, v) = against_paper("event");
         assert_ne!(paper.cell.summary, v.cell.summary);
@@ -758,7 +756,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "needs schedule.kind = impulsive (issue 21 merge)"]
     fn the_impulsive_schedule_is_its_own_variant() {
         let (paper, v) = against_paper("impulsive");
         assert_ne!(paper.cell.summary, v.cell.summary);

@@ -767,6 +767,10 @@ mod tests {
             &["digital.trigger=event"],
             &["schedule.kind", "digital.trigger = \"event\""],
         );
+        refused(
+            &["controller.inside=intermittent"],
+            &["controller.inside", "schedule.kind = \"impulsive\""],
+        );
         // Multiples within rounding are accepted; the continuous baseline
         // ignores the schedule.
         for sets in [

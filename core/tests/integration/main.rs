@@ -9,10 +9,12 @@ mod accuracy;
 mod closed_form;
 mod digital_metrics;
 mod disturbance_rate;
+mod error_metrics;
 mod event_location;
 mod event_trigger;
 mod fuzz_corpus;
 mod impulsive;
+mod inside_law;
 mod limits;
 mod properties;
 // The independent reference integrator; not every test uses every item.

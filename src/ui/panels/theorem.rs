@@ -127,6 +127,18 @@ pub(super) fn metrics_panel(ui: &mut Ui, model: &Model) {
                     )
                 });
             }
+            row("IAE ∫ |e| dt", &|r| format!("{:.4} m·s", r.metrics.iae));
+            row("ISE ∫ |e|² dt", &|r| {
+                format!("{:.4} m²·s", r.metrics.ise)
+            });
+            row("final error", &|r| {
+                format!("{:.3e} m", r.metrics.final_error)
+            });
+            row("updates", &|r| {
+                r.metrics
+                    .updates
+                    .map_or_else(|| "—".to_string(), |n| n.to_string())
+            });
         });
     super::robot::comparison_ui(ui, model);
 }

@@ -83,7 +83,13 @@ impl<'a> Integration<'a> {
             metrics.first_entry = Some(0.0);
         }
         let watch = match regime {
-            Regime::Outside { k: 0, on: true, .. } => Some((0, kin0.lyapunov())),
+            Regime::Outside { k: 0, on: true, .. }
+            | Regime::Windows {
+                k: 0,
+                on: true,
+                inside: false,
+                ..
+            } => Some((0, kin0.lyapunov())),
             // The impulsive limit: period 0 starts with the impulse at t = 0
             // (V is taken before it, as at every kT).
             Regime::Outside { k: 0, .. } if problem.schedule.is_impulsive() => {
@@ -309,6 +315,19 @@ impl<'a> Integration<'a> {
             Regime::Inside => self.sim.decide_on_boundary(t_ev, &self.y, true),
             Regime::Outside { .. } => self.sim.decide_on_boundary(t_ev, &self.y, false),
             Regime::Continuous { inside } => Regime::Continuous { inside: !inside }.into(),
+            // The same law on both sides: only the label changes.
+            Regime::Windows {
+                k,
+                on,
+                inv_width,
+                inside,
+            } => Regime::Windows {
+                k,
+                on,
+                inv_width,
+                inside: !inside,
+            }
+            .into(),
             // Decide by the event that fired, not by re-reading signs that
             // are zero up to rounding at the root.
             Regime::Sliding {
@@ -404,6 +423,43 @@ impl<'a> Integration<'a> {
                     }
                 }
             }
+            Regime::Windows {
+                k,
+                on: true,
+                inv_width,
+                inside,
+            } => Regime::Windows {
+                k,
+                on: false,
+                inv_width,
+                inside,
+            },
+            Regime::Windows {
+                k,
+                on: false,
+                inside,
+                ..
+            } => {
+                // As outside: a period begun outside the set is watched.
+                let v_now = self.sim.kinematics(t, &y).lyapunov();
+                if let Some((kw, v0)) = self.watch {
+                    if kw == k && v0 > 0.0 {
+                        self.contractions.push(PeriodContraction {
+                            k,
+                            ratio: v_now / v0,
+                            bound_proof: (-self.theorem.sigma_proof).exp(),
+                            bound_printed: (-self.theorem.sigma_printed).exp(),
+                        });
+                    }
+                }
+                self.watch = (!inside).then_some((k + 1, v_now));
+                Regime::Windows {
+                    k: k + 1,
+                    on: true,
+                    inv_width: 1.0 / s.width(k + 1),
+                    inside,
+                }
+            }
             regime @ (Regime::Inside | Regime::Continuous { .. }) => regime,
         };
         self.change_regime(next, true)
@@ -470,7 +526,10 @@ impl<'a> Integration<'a> {
         if refresh {
             self.sim.refresh_sat(t, &self.y, next);
         }
-        if !matches!(next, Regime::Outside { .. }) {
+        if !matches!(
+            next,
+            Regime::Outside { .. } | Regime::Windows { inside: false, .. }
+        ) {
             self.watch = None;
         }
         if self.metrics.first_entry.is_none() && next.in_set() {
@@ -498,6 +557,32 @@ impl<'a> Integration<'a> {
             metrics.time_saturated += t1 - step.t0;
         }
         let first = if probes.has_start { 0 } else { 1 };
+        // IAE and ISE: Boole's rule (exact to degree 5, like the step) on
+        // |ẽ| at the probes, equally spaced over the step on the solution.
+        let span = t1 - step.t0;
+        let (mut iae, mut ise) = (0.0, 0.0);
+        for (p, w) in probes.points.iter().zip(BOOLE) {
+            let e2 = p.kin.e.length_squared();
+            iae += w * e2.sqrt();
+            ise += w * e2;
+        }
+        metrics.iae += span * iae;
+        metrics.ise += span * ise;
+        // final_error: the probes in the window, and its start where it
+        // falls inside this step (the step's start, a probe point of the
+        // step before, is counted there).
+        let window = FINAL_WINDOW * self.opts.t_end;
+        if t1 >= window {
+            if step.t0 < window {
+                let e = sim.kinematics(window, &step.dense_at(window)).e.length();
+                metrics.final_error = metrics.final_error.max(e);
+            }
+            for p in &probes.points[first..] {
+                if p.t >= window {
+                    metrics.final_error = metrics.final_error.max(p.kin.e.length());
+                }
+            }
+        }
         for p in &probes.points[first..] {
             metrics.peak_v = metrics.peak_v.max(p.u.v.abs());
             metrics.peak_omega = metrics.peak_omega.max(p.u.omega.abs());
@@ -543,6 +628,11 @@ impl<'a> Integration<'a> {
         let m = &mut self.metrics;
         m.effort_l2 = y[EFFORT_L2];
         m.effort_l1 = y[EFFORT_L1];
+        if t >= FINAL_WINDOW * self.opts.t_end {
+            m.final_error = m.final_error.max(p_end.kin.e.length());
+        }
+        // A continuous-time law sends no discrete commands.
+        m.updates = None;
         m.settling_time = self.settle.result();
         let total: f64 = m.time_in_mode.iter().sum();
         m.active_fraction = if total > 0.0 {
@@ -590,6 +680,19 @@ pub(super) fn make_sample(t: f64, y: &State, p: &Point, regime: Regime) -> Sampl
         mode: regime.mode(),
     }
 }
+
+/// Boole's rule on [0, 1] at s = 0, 1/4, 1/2, 3/4, 1 (exact to degree 5).
+const BOOLE: [f64; PROBES + 1] = [
+    7.0 / 90.0,
+    32.0 / 90.0,
+    12.0 / 90.0,
+    32.0 / 90.0,
+    7.0 / 90.0,
+];
+const _: () = assert!(PROBES == 4, "Boole's rule needs the 5 probes");
+
+/// `final_error` is the max of |ẽ| over [FINAL_WINDOW·t_end, t_end].
+pub(crate) const FINAL_WINDOW: f64 = 0.9;
 
 /// More mode changes than this within the guard's window are Zeno behaviour.
 const ZENO_BURST: usize = 64;
