@@ -137,13 +137,13 @@ impl Variant {
                 "(3.2)'s windows inside Ωρ too: the error converges to a bound, not to 0"
             }
             Variant::EventTriggered => {
-                "the paper's law on a digital controller that sends a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε"
+                "the paper's law on a digital controller that sends a command when |e − e(t_k)| ≥ σ|e| + ε"
             }
             Variant::Sampled => {
                 "the paper's law on a digital controller that sends a command every Ts"
             }
             Variant::Impulsive => {
-                "Remark 1's limit Δ → 0: outside Ωρ the pose jumps at each kT and the robot stands between; (3.1) inside"
+                "Remark 1's limit of Δ to 0: outside Ωρ the pose jumps at each kT and the robot stands between; (3.1) inside"
             }
         }
     }

@@ -194,7 +194,7 @@ fn variant_editor(ui: &mut Ui, model: &mut Model) {
     egui::Grid::new("event trigger")
         .num_columns(2)
         .show(ui, |ui| {
-            let hint = "relative threshold: an event when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε";
+            let hint = "relative threshold: an event when |e − e(t_k)| ≥ σ|e| + ε";
             if let Some(v) = slider(ui, "σ", hint, sigma, 0.0..=SIGMA_MAX, "", false) {
                 set(model, &|s, _, _| *s = v);
             }
@@ -406,7 +406,7 @@ pub(super) fn schedule_editor(ui: &mut Ui, model: &mut Model) {
             }
             Schedule::Impulsive { .. } => {
                 ui.label("Δ");
-                ui.label("→ 0: impulses at kT (docs/model.md)");
+                ui.label("0 (the limit): impulses at kT, docs/model.md");
                 ui.end_row();
             }
         }
