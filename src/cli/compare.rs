@@ -12,6 +12,7 @@ use crate::compare::{
     self, Builtin, CompareError, Plan, Row, SampleSource, Time, Variant, VariantSweep,
 };
 use crate::output::{self, Destination};
+use crate::scenario::Template;
 use crate::sim::Short;
 
 /// `intertrack compare …`
@@ -87,6 +88,30 @@ fn compare_failure(e: CompareError) -> Failure {
     }
 }
 
+/// The variants that can be made on `base`, and (label, why) for those
+/// that cannot; an error when none can (the first one's).
+fn makeable(
+    base: &Template,
+    variants: Vec<Variant>,
+    time: Time,
+) -> Result<(Vec<Variant>, Vec<(String, String)>), Failure> {
+    let (mut kept, mut left_out, mut first) = (Vec::new(), Vec::new(), None);
+    for v in variants {
+        match Plan::new(base, vec![v.clone()], Vec::new(), time) {
+            Ok(_) => kept.push(v),
+            Err(CompareError::Variant { variant, reason }) => {
+                left_out.push((variant.clone(), reason.to_string()));
+                first.get_or_insert(CompareError::Variant { variant, reason });
+            }
+            Err(e) => return Err(compare_failure(e)),
+        }
+    }
+    match (kept.is_empty(), first) {
+        (true, Some(e)) => Err(compare_failure(e)),
+        _ => Ok((kept, left_out)),
+    }
+}
+
 /// `--x-metric` / `--y-metric`: the given name or the default, parsed by
 /// the atlas's [`Metric`].
 fn metric(flag: &str, given: Option<&str>, default: &str) -> Result<Metric, Failure> {
@@ -145,6 +170,18 @@ pub(super) fn run_compare(args: &CompareArgs) -> Result<(), Failure> {
     output::one_stdout(&outputs)?;
     check_outputs(&outputs, &args.scenario)?;
     let base = load_template(&args.scenario, &[])?;
+    // The default six: a law this scenario rules out (the impulsive one
+    // under actuator limits, say) is left out with a warning; a variant the
+    // user names must be made.
+    let variants = if args.variants.is_empty() {
+        let (kept, left_out) = makeable(&base, variants, time)?;
+        for (label, reason) in &left_out {
+            eprintln!("warning: variant `{label}` left out: {reason}");
+        }
+        kept
+    } else {
+        variants
+    };
     let plan = Plan::new(&base, variants, sweeps, time).map_err(compare_failure)?;
 
     let threads = args.threads.unwrap_or(0);

@@ -677,3 +677,63 @@ fn golden_pareto_plot() {
     };
     assert_snapshot(snapshots(), "pareto_900x700", &image, Tolerance::default());
 }
+
+/// The default six leave out, with a warning, a law the scenario rules out
+/// (the impulsive one under the GRITSbot's wheel limits); named, it is bad
+/// input.
+#[test]
+fn the_default_variants_leave_out_a_law_the_scenario_rules_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("g.csv");
+    let scenario = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/assets/scenarios/gritsbot.toml"
+    );
+    let csv_arg = csv.to_str().unwrap();
+    let o = intertrack(&[
+        "compare",
+        "-q",
+        "--scenario",
+        scenario,
+        "--t-end",
+        "4",
+        "--out",
+        csv_arg,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("warning: variant `impulsive` left out") && err.contains("actuator limits"),
+        "{err}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let labels: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "paper",
+            "continuous",
+            "intermittent-everywhere",
+            "event",
+            "sampled"
+        ]
+    );
+    std::fs::remove_file(&csv).unwrap();
+    let o = intertrack(&[
+        "compare",
+        "-q",
+        "--scenario",
+        scenario,
+        "--variant",
+        "impulsive",
+        "--out",
+        csv_arg,
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("variant `impulsive`"), "{}", stderr(&o));
+    assert!(!csv.exists(), "nothing written");
+}
