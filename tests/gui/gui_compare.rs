@@ -65,9 +65,10 @@ fn the_compare_window_plots_every_variant_and_a_click_loads_one() {
         Variant::ALL.len(),
         "every variant is a point or listed"
     );
-    assert!(
-        c.points().len() >= 3,
-        "paper, continuous and sampled are made"
+    assert_eq!(
+        c.points().len(),
+        Variant::ALL.len(),
+        "every law is made on the paper's example"
     );
     for p in c.points() {
         assert!(
