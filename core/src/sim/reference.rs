@@ -152,6 +152,22 @@ impl Reference {
         }
     }
 
+    /// Each coordinate of P is a harmonic oscillator, P̈ = −w∘(P − c)
+    /// componentwise: the centre c and the squared rates w = (ωx², ωy²)
+    /// ((0, 0) for the line, whose centre is then immaterial). Every
+    /// derivative of P follows from P and Ṗ: P⁽²ʲ⁾ = (−w)ʲ∘(P − c),
+    /// P⁽²ʲ⁺¹⁾ = (−w)ʲ∘Ṗ.
+    pub fn oscillator(&self) -> (DVec2, DVec2) {
+        match *self {
+            Reference::PaperCircle => (DVec2::new(0.1, 0.0), DVec2::ONE),
+            Reference::Circle { center, rate, .. } => (center, DVec2::splat(rate * rate)),
+            Reference::Line { start, .. } => (start, DVec2::ZERO),
+            Reference::FigureEight { center, rate, .. } => {
+                (center, DVec2::new(rate * rate, 4.0 * rate * rate))
+            }
+        }
+    }
+
     /// The period of the motion in seconds, if it is periodic (`None` for a line).
     pub fn period(&self) -> Option<f64> {
         match *self {
@@ -223,6 +239,21 @@ mod tests {
                 let fd = (r.position(t + h) - r.position(t - h)) * (0.5 / h);
                 let v = r.velocity(t);
                 assert!((fd - v).length() < 1e-9, "{r:?} at t={t}: {fd:?} vs {v:?}");
+            }
+        }
+    }
+
+    /// P̈ = −w∘(P − c) (by central differences of the velocity).
+    #[test]
+    fn the_oscillator_gives_the_acceleration() {
+        for r in all() {
+            let (c, w) = r.oscillator();
+            for i in 0..50 {
+                let t = 0.37 * i as f64;
+                let h = 1e-5;
+                let fd = (r.velocity(t + h) - r.velocity(t - h)) * (0.5 / h);
+                let a = -w * (r.position(t) - c);
+                assert!((fd - a).length() < 1e-9, "{r:?} at t={t}: {fd:?} vs {a:?}");
             }
         }
     }
