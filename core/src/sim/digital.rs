@@ -316,6 +316,117 @@ fn error_quadrature(
     }
 }
 
+/// How closely, relatively, the Hermite rules with three and with four
+/// derivatives at each end must agree for the latter's value to be kept.
+/// Their difference is about the error of the former (degree 7, error ∝
+/// h⁹ f⁽⁸⁾); the latter's (degree 9, ∝ h¹¹ f⁽¹⁰⁾) is then some 100 times
+/// smaller on the presets' arcs (see the test
+/// `the_error_integrals_match_a_fine_reference_quadrature`).
+const HERMITE_RTOL: f64 = 1e-11;
+
+/// The Taylor coefficients at one end of an arc of |ẽ| (`s`) and of |ẽ|²
+/// (`q`), to the fourth order.
+#[derive(Clone, Copy)]
+struct ErrorTaylor {
+    s: [f64; 5],
+    q: [f64; 5],
+}
+
+impl ErrorTaylor {
+    /// From the Taylor coefficients `a` of ẽ = P − N; `s[0]` is 0 where ẽ = 0
+    /// (|ẽ| has no Taylor series there: the caller falls back).
+    #[inline]
+    fn new(a: [DVec2; 5]) -> ErrorTaylor {
+        let q = [
+            a[0].dot(a[0]),
+            2.0 * a[0].dot(a[1]),
+            2.0 * a[0].dot(a[2]) + a[1].dot(a[1]),
+            2.0 * (a[0].dot(a[3]) + a[1].dot(a[2])),
+            2.0 * (a[0].dot(a[4]) + a[1].dot(a[3])) + a[2].dot(a[2]),
+        ];
+        let s0 = q[0].sqrt();
+        // s = √q as power series: 2 s0 s_k = q_k − Σ_{0<i<k} s_i s_{k−i}.
+        let half = 0.5 / s0;
+        let s1 = q[1] * half;
+        let s2 = (q[2] - s1 * s1) * half;
+        let s3 = (q[3] - 2.0 * s1 * s2) * half;
+        let s4 = (q[4] - 2.0 * s1 * s3 - s2 * s2) * half;
+        ErrorTaylor {
+            s: [s0, s1, s2, s3, s4],
+            q,
+        }
+    }
+}
+
+/// ∫_0^h f by the two-point Hermite rules from the Taylor coefficients `a`
+/// of f at 0 and `b` at h: ∫ = h·Σ_k w_k·h^k·(a_k + (−1)^k b_k), with
+/// derivatives to the fourth order (weights 1/2, 1/9, 1/36, 1/168, 1/1260;
+/// exact to degree 9) and to the third (1/2, 3/28, 1/42, 1/280; degree 7).
+#[inline]
+fn hermite(a: &[f64; 5], b: &[f64; 5], h: f64) -> (f64, f64) {
+    let t = [
+        a[0] + b[0],
+        h * (a[1] - b[1]),
+        h * h * (a[2] + b[2]),
+        h * h * h * (a[3] - b[3]),
+        h * h * h * h * (a[4] + b[4]),
+    ];
+    let degree_9 = 0.5 * t[0] + t[1] / 9.0 + t[2] / 36.0 + t[3] / 168.0 + t[4] / 1260.0;
+    let degree_7 = 0.5 * t[0] + t[1] * (3.0 / 28.0) + t[2] / 42.0 + t[3] / 280.0;
+    (h * degree_9, h * degree_7)
+}
+
+/// IAE and ISE over an arc of length `h` from the Taylor coefficients at
+/// its ends by the Hermite rule of degree 9 ([`hermite`]), or `None` where
+/// |ẽ| = 0 at an end, or the rule of degree 7 differs from it by more than
+/// `HERMITE_RTOL` of the value plus the rounding of |ẽ| (`rounding` for
+/// ∫|ẽ|, 2·max|ẽ| times it for ∫|ẽ|²), or a value is not finite.
+#[inline]
+fn hermite_integrals(
+    a: &ErrorTaylor,
+    b: &ErrorTaylor,
+    h: f64,
+    rounding: f64,
+) -> Option<(f64, f64)> {
+    let (iae, iae_7) = hermite(&a.s, &b.s, h);
+    let (ise, ise_7) = hermite(&a.q, &b.q, h);
+    let largest = a.s[0].max(b.s[0]);
+    let close = |x: f64, y: f64, floor: f64| (x - y).abs() <= HERMITE_RTOL * x.abs() + floor;
+    let ok = a.s[0] > 0.0
+        && b.s[0] > 0.0
+        && close(iae, iae_7, rounding)
+        && close(ise, ise_7, rounding * 2.0 * largest);
+    // A NaN fails `close`.
+    ok.then_some((iae, ise))
+}
+
+/// Where in an arc of length `h` |ẽ| peaks, given d|ẽ|/dt > 0 at its start
+/// `a` and < 0 at its end `b`: a zero of the derivative of the Taylor
+/// polynomial of |ẽ| from the nearer end, by Newton from the zero of the
+/// chord of d|ẽ|/dt, kept in [0, h].
+fn interior_maximum(a: &ErrorTaylor, b: &ErrorTaylor, h: f64) -> f64 {
+    let chord = h * a.s[1] / (a.s[1] - b.s[1]);
+    let (from_end, s, mut x) = if chord <= 0.5 * h {
+        (false, &a.s, chord)
+    } else {
+        (true, &b.s, chord - h)
+    };
+    for _ in 0..4 {
+        let slope = s[1] + x * (2.0 * s[2] + x * (3.0 * s[3] + x * 4.0 * s[4]));
+        let curve = 2.0 * s[2] + x * (6.0 * s[3] + x * 12.0 * s[4]);
+        if curve.is_nan() || curve >= 0.0 {
+            break;
+        }
+        x -= slope / curve;
+    }
+    let at = if from_end { h + x } else { x };
+    if at.is_finite() {
+        at.clamp(0.0, h)
+    } else {
+        chord
+    }
+}
+
 /// Sub-intervals a segment that may hold a crossing is first cut into.
 const PROBES: usize = 4;
 
@@ -335,6 +446,10 @@ struct Loop<'a> {
     heading: DVec2,
     /// The true error at (t, pose).
     e: DVec2,
+    /// P(t) and Ṗ(t) in the world frame (the error quadrature's data at
+    /// the arc's start).
+    p: DVec2,
+    p_dot: DVec2,
     /// sup|Ṗ| + sup|drift|: bounds the error's rate with the input.
     rate_bound: f64,
     /// sup|P̈| + sup|ẇ| (the drift's rate of change).
@@ -434,7 +549,8 @@ impl Loop<'_> {
         // Where on the arc the first entry into the set and the last downward
         // crossing of settle_tol are looked for: see `scan`.
         let end_state = self.state_at(t1);
-        let e_end = self.kinematics(t1, end_state).e;
+        let kin_end = self.kinematics(t1, end_state);
+        let e_end = kin_end.e;
         // Nothing of a non-finite arc is used: no crossing, no sample.
         let (end, _) = end_state;
         let (_, commanded) = self.input();
@@ -446,7 +562,14 @@ impl Loop<'_> {
             efforts: [self.metrics.effort_l2, self.metrics.effort_l1],
         }
         .check(t1)?;
-        self.accumulate_error(t0, t1, e_end);
+        // Ṗ(t1) in the world frame, from its body-frame value.
+        let p_dot_end = rotate(kin_end.h, end_state.1);
+        self.accumulate_error(
+            t0,
+            t1,
+            e_end,
+            (kin_end.p, p_dot_end, end_state.0.m, end_state.1),
+        );
         self.scan(u, (t0, self.e), (t1, e_end));
         // Samples in [t0, t1), from the closed form.
         out.emit_until(t1, false, |ts| self.sample(ts));
@@ -454,19 +577,40 @@ impl Loop<'_> {
         self.pose = end;
         self.heading = heading;
         self.e = e_end;
+        self.p = kin_end.p;
+        self.p_dot = p_dot_end;
         self.t = t1;
         self.segments += 1;
         Ok(())
     }
 
     /// Adds the current arc from `t0` (its start) to `t1` (error `e_end`
-    /// there) to IAE = ∫|ẽ| dt, ISE = ∫|ẽ|² dt and `final_error`. The
-    /// integrals are adaptive Lobatto–Kronrod quadratures of the closed-form
-    /// error |ẽ| = |P − N| ([`error_quadrature`]); `final_error` is the max
-    /// of |ẽ| over the arc's points in [0.9 t_end, t_end] that are looked
-    /// at: its end, the window's start where it falls on the arc, and the
-    /// nodes.
-    fn accumulate_error(&mut self, t0: f64, t1: f64, e_end: DVec2) {
+    /// there; `(P, Ṗ, M, heading)` at its end in the world frame) to IAE =
+    /// ∫|ẽ| dt, ISE = ∫|ẽ|² dt and `final_error`.
+    ///
+    /// First by the two-point Hermite rule ([`hermite_integrals`]) from the
+    /// Taylor coefficients of |ẽ| and |ẽ|² at the two ends, which cost no
+    /// trigonometry: every derivative of P follows from P and Ṗ
+    /// ([`Reference::oscillator`](super::reference::Reference::oscillator))
+    /// and every derivative of N on the arc from the heading. Where that
+    /// rule's own error estimate is not small enough (or a sinusoidal drift,
+    /// or ẽ = 0 at an end, leaves it without its data), by the adaptive
+    /// Lobatto–Kronrod quadrature of the closed-form error |ẽ| = |P − N|
+    /// ([`error_quadrature`]).
+    ///
+    /// `final_error` is the max of |ẽ| over the arc's points in
+    /// [0.9 t_end, t_end] that are looked at: its end, the window's start
+    /// where it falls on the arc, and, by the Hermite rule, the maximum of
+    /// |ẽ| inside the arc where d|ẽ|/dt goes from > 0 to < 0 (located on
+    /// the Taylor polynomial, evaluated in closed form), or the nodes of the
+    /// adaptive quadrature.
+    fn accumulate_error(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        e_end: DVec2,
+        (p1, p1_dot, m1, heading1): (DVec2, DVec2, DVec2, DVec2),
+    ) {
         let window = FINAL_WINDOW * self.opts.t_end;
         let reference = &self.problem.reference;
         let d = self.problem.robot.d;
@@ -479,7 +623,66 @@ impl Loop<'_> {
             peak = peak.max(error(window));
         }
         // ẽ is a difference of positions of this size: its rounding.
-        let scale = reference.position(t0).length() + self.pose.m.length() + d.abs();
+        let scale = self.p.length() + self.pose.m.length() + d.abs();
+        let h = t1 - t0;
+        let rounding = 64.0 * f64::EPSILON * scale * h;
+        let (u, _) = self.input();
+        let turn = u.omega + self.disturbance.map_or(0.0, |w| w.omega);
+        let drift = match self.disturbance {
+            None => Some(DVec2::ZERO),
+            Some(w) if w.vx_amp == 0.0 && w.vy_amp == 0.0 => Some(DVec2::new(w.vx, w.vy)),
+            Some(_) => None,
+        };
+        let (center, w2) = reference.oscillator();
+        let end = |p: DVec2, p_dot: DVec2, m: DVec2, heading: DVec2, drift: DVec2| {
+            // N' = v·i + dΩ·i⊥ + drift, N⁽ᵏ⁺¹⁾ = Ω·(N⁽ᵏ⁾)⊥ past the drift.
+            let g = heading * u.v + heading.perp() * (d * turn);
+            let n = [
+                m + heading * d,
+                g + drift,
+                g.perp() * turn,
+                -g * (turn * turn),
+            ];
+            let n4 = -g.perp() * (turn * turn * turn);
+            let r = p - center;
+            ErrorTaylor::new([
+                p - n[0],
+                p_dot - n[1],
+                (-w2 * r - n[2]) * 0.5,
+                (-w2 * p_dot - n[3]) * (1.0 / 6.0),
+                (w2 * w2 * r - n4) * (1.0 / 24.0),
+            ])
+        };
+        let fast = drift.and_then(|drift| {
+            let a = end(self.p, self.p_dot, self.pose.m, self.heading, drift);
+            let b = end(p1, p1_dot, m1, heading1, drift);
+            let q = hermite_integrals(&a, &b, h, rounding)?;
+            Some((a, b, q))
+        });
+        #[cfg(test)]
+        {
+            // The adaptive quadrature's values too, to compare.
+            let mut budget = QUADRATURE_NODES;
+            let ends = ((t0, self.e.length()), (t1, e_end.length()));
+            let q = error_quadrature(&error, ends.0, ends.1, window, scale, &mut budget);
+            let fast = fast.as_ref().map(|f| f.2);
+            audit::record(&error, (t0, t1), rounding, fast, (q.iae, q.ise));
+        }
+        if let Some((a, b, (iae, ise))) = fast {
+            if t1 > window && a.s[1] > 0.0 && b.s[1] < 0.0 {
+                // A maximum inside: where the Taylor polynomial of |ẽ| from
+                // the nearer end has a zero derivative (Newton from the
+                // zero of d|ẽ|/dt's chord), then |ẽ| there in closed form.
+                let at = interior_maximum(&a, &b, h);
+                let t = (t0 + at).clamp(t0.max(window), t1);
+                peak = peak.max(error(t));
+            }
+            let m = &mut self.metrics;
+            m.iae += iae;
+            m.ise += ise;
+            m.final_error = m.final_error.max(peak);
+            return;
+        }
         let mut budget = QUADRATURE_NODES;
         let ends = ((t0, self.e.length()), (t1, e_end.length()));
         let q = error_quadrature(&error, ends.0, ends.1, window, scale, &mut budget);
@@ -701,6 +904,8 @@ pub(crate) fn simulate_digital(
         pose: pose0,
         heading: kin0.heading,
         e: kin0.e,
+        p: kin0.p,
+        p_dot: problem.reference.velocity(0.0),
         // v_max bounds each component of Ṗ: |Ṗ| ≤ √2·v_max.
         rate_bound: std::f64::consts::SQRT_2 * problem.reference.v_max() + drift_bound,
         accel_bound: problem.reference.a_max() + drift_accel,
@@ -803,9 +1008,233 @@ pub(crate) fn simulate_digital(
     })
 }
 
+/// What the test of the error integrals compares them with: each arc's
+/// integrals by a fine composite Gauss–Legendre rule of the closed-form
+/// |ẽ|, recorded on this thread while `start` has been called.
+#[cfg(test)]
+mod audit {
+    use std::cell::RefCell;
+
+    /// The sums of the reference integrals, the arcs the Hermite rule took
+    /// and the worst difference of its values on them, in units of 1e-12
+    /// of the value plus the rounding of |ẽ| over the arc.
+    #[derive(Clone, Copy, Debug, Default)]
+    pub struct Audit {
+        pub iae: f64,
+        pub ise: f64,
+        /// The sums of the adaptive quadrature's values.
+        pub adaptive_iae: f64,
+        pub adaptive_ise: f64,
+        pub arcs: u64,
+        pub hermite_arcs: u64,
+        pub worst_iae: f64,
+        pub worst_ise: f64,
+    }
+
+    thread_local! {
+        static AUDIT: RefCell<Option<Audit>> = const { RefCell::new(None) };
+    }
+
+    pub fn start() {
+        AUDIT.with(|a| *a.borrow_mut() = Some(Audit::default()));
+    }
+
+    pub fn take() -> Option<Audit> {
+        AUDIT.with(|a| a.borrow_mut().take())
+    }
+
+    /// 5-point Gauss–Legendre on each of `PANELS` equal panels.
+    const PANELS: usize = 400;
+
+    pub fn record(
+        error: &dyn Fn(f64) -> f64,
+        (t0, t1): (f64, f64),
+        rounding: f64,
+        hermite: Option<(f64, f64)>,
+        adaptive: (f64, f64),
+    ) {
+        AUDIT.with(|a| {
+            let mut a = a.borrow_mut();
+            let Some(a) = a.as_mut() else { return };
+            let x = [
+                0.0,
+                (5.0f64 - 2.0 * (10.0f64 / 7.0).sqrt()).sqrt() / 3.0,
+                (5.0f64 + 2.0 * (10.0f64 / 7.0).sqrt()).sqrt() / 3.0,
+            ];
+            let w = [
+                128.0 / 225.0,
+                (322.0 + 13.0 * 70.0f64.sqrt()) / 900.0,
+                (322.0 - 13.0 * 70.0f64.sqrt()) / 900.0,
+            ];
+            let (mut iae, mut ise, mut largest) = (0.0, 0.0, 0.0f64);
+            let width = (t1 - t0) / PANELS as f64;
+            for i in 0..PANELS {
+                let mid = t0 + (i as f64 + 0.5) * width;
+                let half = 0.5 * width;
+                for k in 0..3 {
+                    let nodes: &[f64] = if k == 0 { &[0.0] } else { &[-1.0, 1.0] };
+                    for sign in nodes {
+                        let e = error(mid + sign * x[k] * half);
+                        largest = largest.max(e);
+                        iae += w[k] * half * e;
+                        ise += w[k] * half * e * e;
+                    }
+                }
+            }
+            a.iae += iae;
+            a.ise += ise;
+            a.adaptive_iae += adaptive.0;
+            a.adaptive_ise += adaptive.1;
+            a.arcs += 1;
+            if let Some((hi, hs)) = hermite {
+                a.hermite_arcs += 1;
+                // In units of 1e-12 of the value plus the rounding of |ẽ|
+                // (which limits the reference as much).
+                a.worst_iae = a
+                    .worst_iae
+                    .max((hi - iae).abs() / (1e-12 * iae.abs() + rounding));
+                let floor = 2.0 * rounding * largest;
+                a.worst_ise = a
+                    .worst_ise
+                    .max((hs - ise).abs() / (1e-12 * ise.abs() + floor));
+            }
+        });
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// IAE and ISE of the digital presets (and of GRITSbot with a delay,
+    /// noise and a constant drift) within 1e-11 relative of a fine
+    /// composite Gauss–Legendre quadrature (400 panels of 5 points per
+    /// arc) of the closed-form |ẽ|; on each arc the Hermite rule takes,
+    /// within 1e-12 of the value plus the rounding of |ẽ| (64 ulp of the
+    /// positions, which limits the reference as much: late in turtlebot3
+    /// |ẽ| is 1e-7 m and the two differ by 1e-16 m on it, an ulp of P).
+    #[test]
+    #[allow(clippy::print_stderr, reason = "the numbers, for `--nocapture`")]
+    fn the_error_integrals_match_a_fine_reference_quadrature() {
+        use crate::scenario::Scenario;
+        let cases: [(&str, &[&str]); 6] = [
+            ("gritsbot", &[]),
+            ("turtlebot3", &[]),
+            (
+                "gritsbot",
+                &[
+                    "delay=0.01",
+                    "digital.noise_position=0.002",
+                    "digital.noise_heading=0.01",
+                ],
+            ),
+            (
+                "turtlebot3",
+                &[
+                    "delay=0.02",
+                    "digital.noise_position=0.003",
+                    "disturbance.vx=0.01",
+                ],
+            ),
+            // A sinusoidal drift: the adaptive quadrature.
+            (
+                "gritsbot",
+                &["disturbance.vx_amp=0.01", "disturbance.frequency=0.5"],
+            ),
+            // Arcs of 0.3 s: the Hermite rule refuses some.
+            (
+                "gritsbot",
+                &["digital.sample_period=0.3", "period=0.6", "width=0.3"],
+            ),
+        ];
+        // Every arc of the presets by the Hermite rule, none with the
+        // sinusoidal drift, and all but one of the 0.3 s arcs refused.
+        let hermite = [Some(1.0), Some(1.0), Some(1.0), Some(1.0), Some(0.0), None];
+        for ((name, sets), share) in cases.into_iter().zip(hermite) {
+            let s = Scenario::shipped(name, sets).unwrap_or_else(|e| panic!("{e}"));
+            audit::start();
+            let run =
+                crate::sim::simulate(&s.problem, &s.options).unwrap_or_else(|e| panic!("{e}"));
+            let a = audit::take().unwrap_or_default();
+            let m = &run.metrics;
+            let rel = |x: f64, y: f64| (x - y).abs() / y.abs();
+            eprintln!(
+                "{name} {sets:?}: {} arcs, {} by the Hermite rule; iae {:e}, ise {:e} off \
+                 (adaptive alone: {:e}, {:e}); worst arc {:e}, {:e}",
+                a.arcs,
+                a.hermite_arcs,
+                rel(m.iae, a.iae),
+                rel(m.ise, a.ise),
+                rel(a.adaptive_iae, a.iae),
+                rel(a.adaptive_ise, a.ise),
+                a.worst_iae,
+                a.worst_ise
+            );
+            assert!(a.arcs > 60, "{a:?}");
+            let taken = a.hermite_arcs as f64 / a.arcs as f64;
+            match share {
+                Some(share) => assert_eq!(taken, share, "{name} {sets:?}: {a:?}"),
+                None => assert!(taken < 0.1, "{name} {sets:?}: {a:?}"),
+            }
+            assert!(
+                rel(m.iae, a.iae) <= 1e-11,
+                "{name} {sets:?}: iae {} vs {}",
+                m.iae,
+                a.iae
+            );
+            assert!(
+                rel(m.ise, a.ise) <= 1e-11,
+                "{name} {sets:?}: ise {} vs {}",
+                m.ise,
+                a.ise
+            );
+            assert!(
+                a.worst_iae <= 1.0 && a.worst_ise <= 1.0,
+                "{name} {sets:?}: {a:?}"
+            );
+        }
+    }
+
+    /// |ẽ(u)| = 1 − k(u − u*)² (ẽ on a fixed line) peaks at u*, found from
+    /// the Taylor coefficients at the ends to rounding, from either end;
+    /// the Hermite rule integrates it (degree 2) and its square (degree 4)
+    /// exactly.
+    #[test]
+    fn the_interior_maximum_and_the_hermite_rule_on_a_parabola() {
+        let (k, h) = (3.0, 0.033);
+        for at in [0.004, 0.013, 0.0165, 0.029] {
+            let taylor = |u: f64| {
+                let x = u - at;
+                let zero = DVec2::ZERO;
+                ErrorTaylor::new([
+                    DVec2::new(1.0 - k * x * x, 0.0),
+                    DVec2::new(-2.0 * k * x, 0.0),
+                    DVec2::new(-k, 0.0),
+                    zero,
+                    zero,
+                ])
+            };
+            let (a, b) = (taylor(0.0), taylor(h));
+            let found = interior_maximum(&a, &b, h);
+            assert!((found - at).abs() < 1e-15, "{at}: {found}");
+            let (iae, ise) = hermite_integrals(&a, &b, h, 0.0).unwrap_or_default();
+            // ∫_0^h (1 − k x²) du and ∫ (1 − k x²)² du with x = u − at.
+            let cube = |x: f64| x * x * x;
+            let fifth = |x: f64| x * x * x * x * x;
+            let (x0, x1) = (-at, h - at);
+            let want_iae = h - k * (cube(x1) - cube(x0)) / 3.0;
+            let want_ise =
+                h - 2.0 * k * (cube(x1) - cube(x0)) / 3.0 + k * k * (fifth(x1) - fifth(x0)) / 5.0;
+            assert!(
+                (iae - want_iae).abs() <= 1e-15 * want_iae,
+                "{iae} vs {want_iae}"
+            );
+            assert!(
+                (ise - want_ise).abs() <= 1e-15 * want_ise,
+                "{ise} vs {want_ise}"
+            );
+        }
+    }
 
     /// Below 1e-4 the series agrees with sin(x)/x (which rounds twice) to
     /// 2 ulp, at x = 0 it is 1, and above it is the quotient itself.
