@@ -371,8 +371,12 @@ fn hermite(a: &[f64; 5], b: &[f64; 5], h: f64) -> (f64, f64) {
         h * h * h * (a[3] - b[3]),
         h * h * h * h * (a[4] + b[4]),
     ];
-    let degree_9 = 0.5 * t[0] + t[1] / 9.0 + t[2] / 36.0 + t[3] / 168.0 + t[4] / 1260.0;
-    let degree_7 = 0.5 * t[0] + t[1] * (3.0 / 28.0) + t[2] / 42.0 + t[3] / 280.0;
+    let degree_9 = 0.5 * t[0]
+        + t[1] * (1.0 / 9.0)
+        + t[2] * (1.0 / 36.0)
+        + t[3] * (1.0 / 168.0)
+        + t[4] * (1.0 / 1260.0);
+    let degree_7 = 0.5 * t[0] + t[1] * (3.0 / 28.0) + t[2] * (1.0 / 42.0) + t[3] * (1.0 / 280.0);
     (h * degree_9, h * degree_7)
 }
 
@@ -450,6 +454,11 @@ struct Loop<'a> {
     /// the arc's start).
     p: DVec2,
     p_dot: DVec2,
+    /// The reference's [`oscillator`](super::reference::Reference::oscillator).
+    oscillator: (DVec2, DVec2),
+    /// The disturbance's drift where it is constant (zero without one),
+    /// `None` where it has a sinusoidal part (the Hermite rule is not used).
+    steady_drift: Option<DVec2>,
     /// sup|Ṗ| + sup|drift|: bounds the error's rate with the input.
     rate_bound: f64,
     /// sup|P̈| + sup|ẇ| (the drift's rate of change).
@@ -565,6 +574,7 @@ impl Loop<'_> {
         // Ṗ(t1) in the world frame, from its body-frame value.
         let p_dot_end = rotate(kin_end.h, end_state.1);
         self.accumulate_error(
+            u,
             t0,
             t1,
             e_end,
@@ -606,6 +616,7 @@ impl Loop<'_> {
     /// adaptive quadrature.
     fn accumulate_error(
         &mut self,
+        u: Input,
         t0: f64,
         t1: f64,
         e_end: DVec2,
@@ -626,14 +637,8 @@ impl Loop<'_> {
         let scale = self.p.length() + self.pose.m.length() + d.abs();
         let h = t1 - t0;
         let rounding = 64.0 * f64::EPSILON * scale * h;
-        let (u, _) = self.input();
         let turn = u.omega + self.disturbance.map_or(0.0, |w| w.omega);
-        let drift = match self.disturbance {
-            None => Some(DVec2::ZERO),
-            Some(w) if w.vx_amp == 0.0 && w.vy_amp == 0.0 => Some(DVec2::new(w.vx, w.vy)),
-            Some(_) => None,
-        };
-        let (center, w2) = reference.oscillator();
+        let (center, w2) = self.oscillator;
         let end = |p: DVec2, p_dot: DVec2, m: DVec2, heading: DVec2, drift: DVec2| {
             // N' = v·i + dΩ·i⊥ + drift, N⁽ᵏ⁺¹⁾ = Ω·(N⁽ᵏ⁾)⊥ past the drift.
             let g = heading * u.v + heading.perp() * (d * turn);
@@ -653,35 +658,39 @@ impl Loop<'_> {
                 (w2 * w2 * r - n4) * (1.0 / 24.0),
             ])
         };
-        let fast = drift.and_then(|drift| {
-            let a = end(self.p, self.p_dot, self.pose.m, self.heading, drift);
-            let b = end(p1, p1_dot, m1, heading1, drift);
-            let q = hermite_integrals(&a, &b, h, rounding)?;
-            Some((a, b, q))
-        });
+        // The adaptive quadrature's values too, for the test to compare.
         #[cfg(test)]
-        {
-            // The adaptive quadrature's values too, to compare.
+        let audit = |fast: Option<(f64, f64)>| {
             let mut budget = QUADRATURE_NODES;
             let ends = ((t0, self.e.length()), (t1, e_end.length()));
             let q = error_quadrature(&error, ends.0, ends.1, window, scale, &mut budget);
-            let fast = fast.as_ref().map(|f| f.2);
             audit::record(&error, (t0, t1), rounding, fast, (q.iae, q.ise));
-        }
-        if let Some((a, b, (iae, ise))) = fast {
-            if t1 > window && a.s[1] > 0.0 && b.s[1] < 0.0 {
-                // A maximum inside: where the Taylor polynomial of |ẽ| from
-                // the nearer end has a zero derivative (Newton from the
-                // zero of d|ẽ|/dt's chord), then |ẽ| there in closed form.
-                let at = interior_maximum(&a, &b, h);
-                let t = (t0 + at).clamp(t0.max(window), t1);
-                peak = peak.max(error(t));
+        };
+        if let Some(drift) = self.steady_drift {
+            let a = end(self.p, self.p_dot, self.pose.m, self.heading, drift);
+            let b = end(p1, p1_dot, m1, heading1, drift);
+            let fast = hermite_integrals(&a, &b, h, rounding);
+            #[cfg(test)]
+            audit(fast);
+            if let Some((iae, ise)) = fast {
+                if t1 > window && a.s[1] > 0.0 && b.s[1] < 0.0 {
+                    // A maximum inside: where the Taylor polynomial of |ẽ|
+                    // from the nearer end has a zero derivative (Newton
+                    // from the zero of d|ẽ|/dt's chord), then |ẽ| there in
+                    // closed form.
+                    let at = interior_maximum(&a, &b, h);
+                    let t = (t0 + at).clamp(t0.max(window), t1);
+                    peak = peak.max(error(t));
+                }
+                let m = &mut self.metrics;
+                m.iae += iae;
+                m.ise += ise;
+                m.final_error = m.final_error.max(peak);
+                return;
             }
-            let m = &mut self.metrics;
-            m.iae += iae;
-            m.ise += ise;
-            m.final_error = m.final_error.max(peak);
-            return;
+        } else {
+            #[cfg(test)]
+            audit(None);
         }
         let mut budget = QUADRATURE_NODES;
         let ends = ((t0, self.e.length()), (t1, e_end.length()));
@@ -906,6 +915,12 @@ pub(crate) fn simulate_digital(
         e: kin0.e,
         p: kin0.p,
         p_dot: problem.reference.velocity(0.0),
+        oscillator: problem.reference.oscillator(),
+        steady_drift: match disturbance {
+            None => Some(DVec2::ZERO),
+            Some(w) if w.vx_amp == 0.0 && w.vy_amp == 0.0 => Some(DVec2::new(w.vx, w.vy)),
+            Some(_) => None,
+        },
         // v_max bounds each component of Ṗ: |Ṗ| ≤ √2·v_max.
         rate_bound: std::f64::consts::SQRT_2 * problem.reference.v_max() + drift_bound,
         accel_bound: problem.reference.a_max() + drift_accel,
