@@ -18,13 +18,16 @@
 //! and the rule. `--set KEY=VALUE` overrides are applied to the parsed
 //! document before validation, so they obey exactly the same rules.
 
+pub mod keys;
 pub mod limits;
 mod schema;
 
 use std::path::{Path, PathBuf};
 
-use schema::{keys_of_kind, FileScenario, KNOWN_KEYS};
-pub use schema::{seed_rule, ALIASES, MAX_SEED, MIN_ATOL};
+pub use keys::ALIASES;
+use keys::{keys_of_kind, KNOWN_KEYS};
+use schema::FileScenario;
+pub use schema::{seed_rule, MAX_SEED, MIN_ATOL};
 
 use crate::sim::{Problem, SimOptions};
 
