@@ -1,5 +1,5 @@
 //! The command-line front end: `intertrack simulate`, `check`, `render`,
-//! `sweep`, `montecarlo`, `compare`, `gui`.
+//! `sweep`, `montecarlo`, `compare`, `keys`, `gui`.
 //!
 //! This is the binary's edge: errors become one line on stderr and an exit
 //! code (2 for bad input, 1 for a simulation that could not finish). Each
@@ -8,6 +8,7 @@
 
 mod compare;
 mod gui;
+mod keys;
 mod montecarlo;
 mod render;
 mod simulate;
@@ -23,6 +24,7 @@ use crate::output::OutputError;
 use crate::scenario::{Scenario, ScenarioError, Template, DEFAULT_SCENARIO, PAPER_TOML};
 use compare::{run_compare, CompareArgs};
 use gui::{run_gui, GuiArgs};
+use keys::{run_keys, KeysArgs};
 use montecarlo::{run_montecarlo, MonteCarloArgs};
 use render::{run_render, RenderArgs};
 pub use simulate::report;
@@ -91,6 +93,10 @@ enum Command {
     /// per run and a Pareto plot.
     #[command(long_about = compare::long_about())]
     Compare(CompareArgs),
+    /// List every scenario key: its short name, kind of value, unit,
+    /// default and the rule it must obey (`--markdown`: as a Markdown table,
+    /// the text of docs/keys.md).
+    Keys(KeysArgs),
     /// Open the interactive tuning app (the default with no subcommand).
     ///
     /// Sliders re-simulate the whole horizon on every change; the theorem
@@ -182,6 +188,7 @@ pub fn main() -> ExitCode {
         Some(Command::Sweep(args)) => run_sweep(&args),
         Some(Command::Montecarlo(args)) => run_montecarlo(&args),
         Some(Command::Compare(args)) => run_compare(&args),
+        Some(Command::Keys(args)) => run_keys(&args),
         // `intertrack` alone: the app on the paper's example, already playing.
         None => run_gui(&GuiArgs {
             play: true,

@@ -15,6 +15,7 @@ mod event_cli;
 mod golden;
 mod heatmap;
 mod impulsive;
+mod keys;
 mod montecarlo;
 mod nothing_lost;
 mod render_cli;
