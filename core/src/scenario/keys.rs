@@ -63,6 +63,12 @@ pub struct Key {
     /// The kinds of its section (`reference.kind`, `schedule.kind`) the key
     /// applies to; `None`: every kind.
     pub only: Option<&'static [&'static str]>,
+    /// A value the rule accepts, other than the default, as `--set` reads
+    /// it (with [`Key::needs`] applied first to the paper's example).
+    pub example: &'static str,
+    /// The `--set` overrides the paper's example needs before the key
+    /// applies (a kind of its section, the keys that go with it).
+    pub needs: &'static [&'static str],
 }
 
 impl Key {
@@ -96,12 +102,24 @@ const fn key(
         rule,
         label,
         only: None,
+        example: "",
+        needs: &[],
     }
 }
 
 impl Key {
     const fn alias(mut self, short: &'static str, place: usize) -> Key {
         self.alias = Some((short, place));
+        self
+    }
+
+    const fn example(mut self, value: &'static str) -> Key {
+        self.example = value;
+        self
+    }
+
+    const fn needs(mut self, sets: &'static [&'static str]) -> Key {
+        self.needs = sets;
         self
     }
 
@@ -122,68 +140,76 @@ const LIMIT: &str = "must be > 0; wheel limits need all of actuators.wheel_radiu
 const REFERENCES: &[&str] = &["paper", "circle", "line", "figure-eight"];
 const SCHEDULES: &[&str] = &["periodic", "list", "random", "impulsive"];
 const CIRCLES: &[&str] = &["circle", "figure-eight"];
+const CIRCLE: &[&str] = &["reference.kind=circle", "reference.radius=0.3"];
+const RANDOM: &[&str] = &[
+    "schedule.kind=random",
+    "schedule.width_min=0.02",
+    "schedule.width_max=0.08",
+];
+const DIGITAL: &[&str] = &["digital.sample_period=0.01"];
+const EVENT: &[&str] = &["digital.sample_period=0.01", "digital.trigger=event"];
 
 /// Every scenario key, in the order of the file format.
 pub const KEYS: &[Key] = &[
-    key("name", Text, "", "\"unnamed\"", "any string", "scenario name"),
-    key("description", Text, "", "\"\"", "any string", "description"),
-    key("robot.d", Float, "m", "(required)", "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)", "offset d of the tracked point N").alias("d", 9),
-    key("robot.x0", Float, "m", "0", FINITE, "initial x of the axle centre").alias("x0", 10),
-    key("robot.y0", Float, "m", "0", FINITE, "initial y of the axle centre").alias("y0", 11),
-    key("robot.theta0", Float, "rad", "0", FINITE, "initial heading θ(0)").alias("theta0", 12),
-    key("robot.width", Float, "m", "|d|", POSITIVE, "drawn chassis width"),
-    key("reference.kind", Choice(REFERENCES), "", "(required)", "must be one of \"paper\", \"circle\", \"line\", \"figure-eight\"", "reference path").alias("reference", 13),
-    key("reference.center", Point, "m", "[0, 0]", VEC2, "centre").only(CIRCLES),
-    key("reference.radius", Float, "m", "(required)", POSITIVE, "radius").only(&["circle"]),
-    key("reference.rate", Float, "rad/s", "1", FINITE, "angular rate").only(CIRCLES),
-    key("reference.phase", Float, "rad", "0", FINITE, "phase at t = 0").only(CIRCLES),
-    key("reference.start", Point, "m", "[0, 0]", VEC2, "start point").only(&["line"]),
-    key("reference.velocity", Point, "m/s", "(required)", VEC2, "velocity").only(&["line"]),
-    key("reference.half_width", Float, "m", "(required)", POSITIVE, "half width of the figure eight").only(&["figure-eight"]),
-    key("reference.height", Float, "m", "(required)", POSITIVE, "height of the figure eight").only(&["figure-eight"]),
-    key("controller.kind", Choice(&["intermittent", "continuous"]), "", "\"intermittent\"", "must be \"intermittent\" (the paper's law) or \"continuous\" (baseline)", "control law").alias("controller", 4),
-    key("controller.k1", Float, "1/s", "(required)", POSITIVE, "gain k1 (ẽx channel)").alias("k1", 0),
-    key("controller.k2", Float, "1/(m·s)", "(required)", POSITIVE, "gain k2 (ẽy channel)").alias("k2", 1),
-    key("controller.rho", Float, "1/m", "(required)", POSITIVE, "size ρ of the switching set Ωρ").alias("rho", 2),
-    key("controller.set", Choice(&["box", "disc"]), "", "\"box\"", "must be \"box\" (the paper's Ωρ) or \"disc\" (|ẽ| ≤ 1/ρ)", "switching set").alias("set", 3),
-    key("controller.inside", Choice(&["continuous", "intermittent"]), "", "\"continuous\"", "must be \"continuous\" ((3.1) inside Ωρ, the paper) or \"intermittent\" ((3.2)'s windows inside Ωρ too)", "law inside the set"),
-    key("schedule.kind", Choice(SCHEDULES), "", "\"periodic\"", "must be one of \"periodic\", \"list\", \"random\", \"impulsive\"", "schedule").alias("schedule", 7),
-    key("schedule.period", Float, "s", "(required)", POSITIVE, "period T").alias("period", 5),
-    key("schedule.width", Float, "s", "(required)", IN_PERIOD, "control width Δ").alias("width", 6).only(&["periodic"]),
-    key("schedule.widths", Floats, "s", "(required)", "must list 1 to 10000 widths, each 0 < width < period", "control widths Δk (repeating)").only(&["list"]),
-    key("schedule.width_min", Float, "s", "(required)", IN_PERIOD, "smallest random width").only(&["random"]),
-    key("schedule.width_max", Float, "s", "(required)", "must satisfy 0 < width < period and be ≥ schedule.width_min", "largest random width").only(&["random"]),
-    key("schedule.seed", Int, "", "0", SEED, "seed of the random widths").alias("seed", 8).only(&["random"]),
-    key("simulation.t_end", Float, "s", "20", "must be > 0 and ≤ 1e6 s", "run length").alias("t_end", 14),
-    key("simulation.sample_dt", Float, "s", "0.01", "must be > 0, with at most 10000000 samples over t_end", "output sample interval").alias("sample_dt", 15),
-    key("simulation.rtol", Float, "", "1e-10", "must be in [1e-14, 1e-2]", "relative tolerance"),
-    key("simulation.atol", Float, "", "1e-12", "must be ≥ 1e-15", "absolute tolerance"),
-    key("simulation.settle_tol", Float, "m", "1e-3", POSITIVE, "settling threshold on |ẽ|"),
-    key("simulation.h_max", Float, "s", "0.05", POSITIVE, "largest step"),
-    key("simulation.max_steps", Int, "", "10000000", "must be ≥ 1", "most steps"),
-    key("actuators.v_limit", Float, "m/s", "none", POSITIVE, "speed limit").alias("v_limit", 16),
-    key("actuators.omega_limit", Float, "rad/s", "none", POSITIVE, "turn-rate limit").alias("omega_limit", 17),
-    key("actuators.wheel_radius", Float, "m", "none", LIMIT, "wheel radius"),
-    key("actuators.track", Float, "m", "none", LIMIT, "track (wheel separation)"),
-    key("actuators.wheel_limit", Float, "rad/s", "none", LIMIT, "wheel-speed limit").alias("wheel_limit", 18),
-    key("actuators.saturation", Choice(&["clip", "scale"]), "", "\"clip\"", "must be \"clip\" (each limit in turn) or \"scale\" (one factor, same curvature)", "saturation"),
-    key("actuators.v_gain", Float, "", "1", POSITIVE, "speed gain (model error)"),
-    key("actuators.omega_gain", Float, "", "1", POSITIVE, "turn-rate gain (model error)"),
-    key("disturbance.vx", Float, "m/s", "0", FINITE, "constant drift, x"),
-    key("disturbance.vy", Float, "m/s", "0", FINITE, "constant drift, y"),
-    key("disturbance.omega", Float, "rad/s", "0", FINITE, "constant turn disturbance"),
-    key("disturbance.vx_amp", Float, "m/s", "0", FINITE, "oscillating drift amplitude, x"),
-    key("disturbance.vy_amp", Float, "m/s", "0", FINITE, "oscillating drift amplitude, y"),
-    key("disturbance.frequency", Float, "Hz", "0", "must be ≥ 0 (Hz)", "oscillation frequency"),
-    key("digital.sample_period", Float, "s", "(required unless trigger = \"event\")", POSITIVE, "sample period Ts").alias("sample_period", 19),
-    key("digital.delay", Float, "s", "0", "must be ≥ 0 (s) and ≤ 100·digital.sample_period", "measurement-to-actuation delay").alias("delay", 20),
-    key("digital.noise_position", Float, "m", "0", "must be ≥ 0 (a standard deviation)", "position noise (σ)"),
-    key("digital.noise_heading", Float, "rad", "0", "must be ≥ 0 (a standard deviation)", "heading noise (σ)"),
-    key("digital.seed", Int, "", "1", SEED, "seed of the noise"),
-    key("digital.trigger", Choice(&["periodic", "event"]), "", "\"periodic\"", "must be \"periodic\" (a command every sample) or \"event\" (a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε)", "command trigger"),
-    key("digital.trigger_sigma", Float, "", "0.1", "must be in [0, 1) (the relative threshold σ); only with trigger = \"event\"", "relative event threshold σ"),
-    key("digital.trigger_epsilon", Float, "m", "0.001", "must be ≥ 0 (m), > 0 if σ and min_interval are 0; only with trigger = \"event\"", "absolute event threshold ε"),
-    key("digital.min_interval", Float, "s", "0", "must be ≥ 0 (s); only with trigger = \"event\"", "least time between events"),
+    key("name", Text, "", "\"unnamed\"", "any string", "scenario name").example("\"renamed\""),
+    key("description", Text, "", "\"\"", "any string", "description").example("\"about\""),
+    key("robot.d", Float, "m", "(required)", "must be non-zero (the paper needs d ≠ 0: with d = 0 the ẽy channel cannot be controlled)", "offset d of the tracked point N").alias("d", 9).example("0.3"),
+    key("robot.x0", Float, "m", "0", FINITE, "initial x of the axle centre").alias("x0", 10).example("0.05"),
+    key("robot.y0", Float, "m", "0", FINITE, "initial y of the axle centre").alias("y0", 11).example("0.02"),
+    key("robot.theta0", Float, "rad", "0", FINITE, "initial heading θ(0)").alias("theta0", 12).example("2"),
+    key("robot.width", Float, "m", "|d|", POSITIVE, "drawn chassis width").example("0.15"),
+    key("reference.kind", Choice(REFERENCES), "", "(required)", "must be one of \"paper\", \"circle\", \"line\", \"figure-eight\"", "reference path").alias("reference", 13).example("\"circle\"").needs(&["reference.radius=0.3"]),
+    key("reference.center", Point, "m", "[0, 0]", VEC2, "centre").only(CIRCLES).example("[0.1, 0.2]").needs(CIRCLE),
+    key("reference.radius", Float, "m", "(required)", POSITIVE, "radius").only(&["circle"]).example("0.4").needs(&["reference.kind=circle"]),
+    key("reference.rate", Float, "rad/s", "1", FINITE, "angular rate").only(CIRCLES).example("2").needs(CIRCLE),
+    key("reference.phase", Float, "rad", "0", FINITE, "phase at t = 0").only(CIRCLES).example("0.5").needs(CIRCLE),
+    key("reference.start", Point, "m", "[0, 0]", VEC2, "start point").only(&["line"]).example("[0.1, 0.2]").needs(&["reference.kind=line", "reference.velocity=[0.1, 0.0]"]),
+    key("reference.velocity", Point, "m/s", "(required)", VEC2, "velocity").only(&["line"]).example("[0.1, 0.05]").needs(&["reference.kind=line"]),
+    key("reference.half_width", Float, "m", "(required)", POSITIVE, "half width of the figure eight").only(&["figure-eight"]).example("0.3").needs(&["reference.kind=figure-eight", "reference.height=0.2"]),
+    key("reference.height", Float, "m", "(required)", POSITIVE, "height of the figure eight").only(&["figure-eight"]).example("0.2").needs(&["reference.kind=figure-eight", "reference.half_width=0.3"]),
+    key("controller.kind", Choice(&["intermittent", "continuous"]), "", "\"intermittent\"", "must be \"intermittent\" (the paper's law) or \"continuous\" (baseline)", "control law").alias("controller", 4).example("\"continuous\""),
+    key("controller.k1", Float, "1/s", "(required)", POSITIVE, "gain k1 (ẽx channel)").alias("k1", 0).example("0.5"),
+    key("controller.k2", Float, "1/(m·s)", "(required)", POSITIVE, "gain k2 (ẽy channel)").alias("k2", 1).example("2"),
+    key("controller.rho", Float, "1/m", "(required)", POSITIVE, "size ρ of the switching set Ωρ").alias("rho", 2).example("5"),
+    key("controller.set", Choice(&["box", "disc"]), "", "\"box\"", "must be \"box\" (the paper's Ωρ) or \"disc\" (|ẽ| ≤ 1/ρ)", "switching set").alias("set", 3).example("\"disc\""),
+    key("controller.inside", Choice(&["continuous", "intermittent"]), "", "\"continuous\"", "must be \"continuous\" ((3.1) inside Ωρ, the paper) or \"intermittent\" ((3.2)'s windows inside Ωρ too)", "law inside the set").example("\"intermittent\""),
+    key("schedule.kind", Choice(SCHEDULES), "", "\"periodic\"", "must be one of \"periodic\", \"list\", \"random\", \"impulsive\"", "schedule").alias("schedule", 7).example("\"impulsive\""),
+    key("schedule.period", Float, "s", "(required)", POSITIVE, "period T").alias("period", 5).example("0.2"),
+    key("schedule.width", Float, "s", "(required)", IN_PERIOD, "control width Δ").alias("width", 6).only(&["periodic"]).example("0.05"),
+    key("schedule.widths", Floats, "s", "(required)", "must list 1 to 10000 widths, each 0 < width < period", "control widths Δk (repeating)").only(&["list"]).example("[0.03, 0.05]").needs(&["schedule.kind=list"]),
+    key("schedule.width_min", Float, "s", "(required)", IN_PERIOD, "smallest random width").only(&["random"]).example("0.02").needs(&["schedule.kind=random", "schedule.width_max=0.08"]),
+    key("schedule.width_max", Float, "s", "(required)", "must satisfy 0 < width < period and be ≥ schedule.width_min", "largest random width").only(&["random"]).example("0.08").needs(&["schedule.kind=random", "schedule.width_min=0.02"]),
+    key("schedule.seed", Int, "", "0", SEED, "seed of the random widths").alias("seed", 8).only(&["random"]).example("7").needs(RANDOM),
+    key("simulation.t_end", Float, "s", "20", "must be > 0 and ≤ 1e6 s", "run length").alias("t_end", 14).example("5"),
+    key("simulation.sample_dt", Float, "s", "0.01", "must be > 0, with at most 10000000 samples over t_end", "output sample interval").alias("sample_dt", 15).example("0.02"),
+    key("simulation.rtol", Float, "", "1e-10", "must be in [1e-14, 1e-2]", "relative tolerance").example("1e-9"),
+    key("simulation.atol", Float, "", "1e-12", "must be ≥ 1e-15", "absolute tolerance").example("1e-11"),
+    key("simulation.settle_tol", Float, "m", "1e-3", POSITIVE, "settling threshold on |ẽ|").example("0.002"),
+    key("simulation.h_max", Float, "s", "0.05", POSITIVE, "largest step").example("0.01"),
+    key("simulation.max_steps", Int, "", "10000000", "must be ≥ 1", "most steps").example("1000000"),
+    key("actuators.v_limit", Float, "m/s", "none", POSITIVE, "speed limit").alias("v_limit", 16).example("0.5"),
+    key("actuators.omega_limit", Float, "rad/s", "none", POSITIVE, "turn-rate limit").alias("omega_limit", 17).example("3"),
+    key("actuators.wheel_radius", Float, "m", "none", LIMIT, "wheel radius").example("0.02").needs(&["actuators.track=0.1", "actuators.wheel_limit=20"]),
+    key("actuators.track", Float, "m", "none", LIMIT, "track (wheel separation)").example("0.1").needs(&["actuators.wheel_radius=0.02", "actuators.wheel_limit=20"]),
+    key("actuators.wheel_limit", Float, "rad/s", "none", LIMIT, "wheel-speed limit").alias("wheel_limit", 18).example("20").needs(&["actuators.wheel_radius=0.02", "actuators.track=0.1"]),
+    key("actuators.saturation", Choice(&["clip", "scale"]), "", "\"clip\"", "must be \"clip\" (each limit in turn) or \"scale\" (one factor, same curvature)", "saturation").example("\"scale\"").needs(&["actuators.v_limit=0.5"]),
+    key("actuators.v_gain", Float, "", "1", POSITIVE, "speed gain (model error)").example("0.9"),
+    key("actuators.omega_gain", Float, "", "1", POSITIVE, "turn-rate gain (model error)").example("1.1"),
+    key("disturbance.vx", Float, "m/s", "0", FINITE, "constant drift, x").example("0.01"),
+    key("disturbance.vy", Float, "m/s", "0", FINITE, "constant drift, y").example("0.01"),
+    key("disturbance.omega", Float, "rad/s", "0", FINITE, "constant turn disturbance").example("0.1"),
+    key("disturbance.vx_amp", Float, "m/s", "0", FINITE, "oscillating drift amplitude, x").example("0.01"),
+    key("disturbance.vy_amp", Float, "m/s", "0", FINITE, "oscillating drift amplitude, y").example("0.01"),
+    key("disturbance.frequency", Float, "Hz", "0", "must be ≥ 0 (Hz)", "oscillation frequency").example("0.5"),
+    key("digital.sample_period", Float, "s", "(required unless trigger = \"event\")", POSITIVE, "sample period Ts").alias("sample_period", 19).example("0.01"),
+    key("digital.delay", Float, "s", "0", "must be ≥ 0 (s) and ≤ 100·digital.sample_period", "measurement-to-actuation delay").alias("delay", 20).example("0.02").needs(DIGITAL),
+    key("digital.noise_position", Float, "m", "0", "must be ≥ 0 (a standard deviation)", "position noise (σ)").example("0.001").needs(DIGITAL),
+    key("digital.noise_heading", Float, "rad", "0", "must be ≥ 0 (a standard deviation)", "heading noise (σ)").example("0.01").needs(DIGITAL),
+    key("digital.seed", Int, "", "1", SEED, "seed of the noise").example("3").needs(DIGITAL),
+    key("digital.trigger", Choice(&["periodic", "event"]), "", "\"periodic\"", "must be \"periodic\" (a command every sample) or \"event\" (a command when |ẽ − ẽ(t_k)| ≥ σ|ẽ| + ε)", "command trigger").example("\"event\"").needs(DIGITAL),
+    key("digital.trigger_sigma", Float, "", "0.1", "must be in [0, 1) (the relative threshold σ); only with trigger = \"event\"", "relative event threshold σ").example("0.2").needs(EVENT),
+    key("digital.trigger_epsilon", Float, "m", "0.001", "must be ≥ 0 (m), > 0 if σ and min_interval are 0; only with trigger = \"event\"", "absolute event threshold ε").example("0.002").needs(EVENT),
+    key("digital.min_interval", Float, "s", "0", "must be ≥ 0 (s); only with trigger = \"event\"", "least time between events").example("0.05").needs(EVENT),
 ];
 
 const fn count_aliases() -> usize {
@@ -497,5 +523,105 @@ mod tests {
     fn the_derived_lists_are_the_old_ones() {
         assert_eq!(KNOWN_KEYS, OLD_KNOWN_KEYS);
         assert_eq!(ALIASES, OLD_ALIASES);
+    }
+    use super::super::{schema::FileScenario, Scenario, PAPER_TOML};
+
+    fn paper(sets: &[String]) -> Scenario {
+        Scenario::from_toml_str(PAPER_TOML, "paper", sets)
+            .unwrap_or_else(|e| panic!("{sets:?}: {e}"))
+    }
+
+    /// Every key of the table works through `--set` (dotted and by its
+    /// short name), changes the scenario, is written by `to_toml` and reads
+    /// back to the same scenario: so a key added only to the table (with
+    /// its schema field and its line in `to_toml`) is tested here too.
+    #[test]
+    fn every_key_round_trips_through_set_and_toml() {
+        for k in KEYS {
+            let needs: Vec<String> = k.needs.iter().map(|s| s.to_string()).collect();
+            let mut sets = needs.clone();
+            sets.push(format!("{}={}", k.name, k.example));
+            let after = paper(&sets);
+            // (The needs alone may be refused: a radius without a circle.)
+            if let Ok(before) = Scenario::from_toml_str(PAPER_TOML, "paper", &needs) {
+                assert_ne!(before, after, "{}={} changes nothing", k.name, k.example);
+            }
+            assert_ne!(
+                paper(&[]),
+                after,
+                "{}={} changes nothing",
+                k.name,
+                k.example
+            );
+            let text = after.to_toml();
+            let table: toml::Table = toml::from_str(&text).unwrap();
+            let written = match k.name.split_once('.') {
+                Some((section, field)) => table.get(section).and_then(|t| t.get(field)).is_some(),
+                None => table.contains_key(k.name),
+            };
+            assert!(written, "to_toml leaves out {}:\n{text}", k.name);
+            let back = Scenario::from_toml_str(&text, "round-trip", &[]).unwrap();
+            assert_eq!(back, after, "{}:\n{text}", k.name);
+            if let Some((short, _)) = k.alias {
+                let mut sets = needs.clone();
+                sets.push(format!("{short}={}", k.example));
+                assert_eq!(paper(&sets), after, "--set {short}");
+                assert_eq!(super::super::resolve_key(short), Some(k.name));
+            }
+        }
+    }
+
+    /// The fields of one section of the schema (top level: `None`), as
+    /// serde lists them when it refuses an unknown one.
+    fn schema_fields(section: Option<&str>) -> Vec<String> {
+        let mut table: toml::Table = toml::from_str(PAPER_TOML).unwrap();
+        let target = match section {
+            None => &mut table,
+            Some(section) => table
+                .entry(section.to_string())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
+                .unwrap(),
+        };
+        target.insert("no_such_key".into(), toml::Value::Integer(1));
+        let err = table.try_into::<FileScenario>().unwrap_err().to_string();
+        let (_, expected) = err
+            .split_once("expected one of ")
+            .unwrap_or_else(|| panic!("{err}"));
+        // `expected one of `a`, `b`` then, on a line of its own, where.
+        expected
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim()
+            .split(", ")
+            .map(|f| f.trim_matches('`').to_string())
+            .collect()
+    }
+
+    /// The keys the validator accepts are the table's, section by section.
+    #[test]
+    fn the_table_and_the_schema_list_the_same_keys() {
+        let mut sections: Vec<&str> = KEYS.iter().map(Key::section).collect();
+        sections.dedup();
+        for section in sections {
+            let mut fields = if section.is_empty() {
+                // The sections themselves are fields of the top level.
+                schema_fields(None)
+                    .into_iter()
+                    .filter(|f| KEYS.iter().all(|k| k.section() != f))
+                    .collect()
+            } else {
+                schema_fields(Some(section))
+            };
+            let mut table: Vec<String> = KEYS
+                .iter()
+                .filter(|k| k.section() == section)
+                .map(|k| k.field().to_string())
+                .collect();
+            fields.sort();
+            table.sort();
+            assert_eq!(fields, table, "section `{section}`");
+        }
     }
 }
