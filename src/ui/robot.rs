@@ -11,7 +11,7 @@ use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use crate::montecarlo::{self, Bands, Config, MonteCarlo, Progress, Summary};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, MAX_DELAY_PERIODS};
 use crate::sim::{simulate, Actuators, Digital, Problem, Run, SimOptions, Trigger, Wheels};
 
 /// Runs the band starts with when noise is switched on.
@@ -119,7 +119,7 @@ pub fn sanitize_robot(problem: &mut Problem) {
         let unsampled = d.sample_period == 0.0 && matches!(d.trigger, Trigger::Event { .. });
         if !unsampled {
             positive(&mut d.sample_period, LIMIT_MIN);
-            d.delay = d.delay.min(100.0 * d.sample_period);
+            d.delay = d.delay.min(MAX_DELAY_PERIODS * d.sample_period);
         }
         non_negative(&mut d.noise_position);
         non_negative(&mut d.noise_heading);
@@ -424,7 +424,7 @@ mod tests {
         );
         let d = p.digital.unwrap();
         assert_eq!(d.sample_period, LIMIT_MIN);
-        assert_eq!(d.delay, 100.0 * LIMIT_MIN);
+        assert_eq!(d.delay, MAX_DELAY_PERIODS * LIMIT_MIN);
         assert_eq!(d.noise_position, 0.0);
         // The repaired problem passes the scenario's own validation.
         let s = Scenario {

@@ -371,6 +371,17 @@ pub fn reference_markdown() -> String {
 mod tests {
     use super::*;
 
+    /// The delay's rule names the validator's bound.
+    #[test]
+    fn the_delay_rule_is_the_validators() {
+        let rule = lookup("digital.delay").unwrap().rule;
+        let bound = format!(
+            "≤ {}·digital.sample_period",
+            super::super::MAX_DELAY_PERIODS
+        );
+        assert!(rule.contains(&bound), "{rule}");
+    }
+
     /// Each alias has a place of its own, so none is lost or overwritten.
     #[test]
     fn every_alias_place_is_used_once() {

@@ -27,7 +27,7 @@ use std::path::{Path, PathBuf};
 pub use keys::ALIASES;
 use keys::{keys_of_kind, KNOWN_KEYS};
 use schema::FileScenario;
-pub use schema::{seed_rule, MAX_SEED, MIN_ATOL};
+pub use schema::{seed_rule, MAX_DELAY_PERIODS, MAX_SEED, MIN_ATOL};
 
 use crate::sim::{Problem, SimOptions};
 

@@ -16,6 +16,10 @@ use crate::sim::{
 /// step acceptable.
 pub const MIN_ATOL: f64 = 1e-15;
 
+/// The longest `digital.delay`, in sample periods: τ ≤ 100·Ts (the
+/// validator's rule and the app's repair).
+pub const MAX_DELAY_PERIODS: f64 = 100.0;
+
 /// The largest seed (`schedule.seed`, `digital.seed`, `montecarlo --seed`
 /// plus its runs): the largest TOML integer, 2⁶³ − 1, so that every seed
 /// can be written in a scenario file and read back.
@@ -757,13 +761,13 @@ impl FileDigital {
         if delay < 0.0 {
             return Err(c.fail("digital.delay", Short(delay), "must be ≥ 0 (s)"));
         }
-        if ts > 0.0 && delay > 100.0 * ts {
+        if ts > 0.0 && delay > MAX_DELAY_PERIODS * ts {
             return Err(c.fail(
                 "digital.delay",
                 Short(delay),
                 format!(
-                    "must be ≤ 100·digital.sample_period (= {})",
-                    Short(100.0 * ts)
+                    "must be ≤ {MAX_DELAY_PERIODS}·digital.sample_period (= {})",
+                    Short(MAX_DELAY_PERIODS * ts)
                 ),
             ));
         }

@@ -280,7 +280,7 @@ fn digital_editor(ui: &mut Ui, model: &mut Model) {
             edit(model, &|d| d.sample_period = v);
         }
         let tau_max = if d.is_sampled() {
-            (100.0 * d.sample_period).min(1.0)
+            (crate::scenario::MAX_DELAY_PERIODS * d.sample_period).min(1.0)
         } else {
             d.delay.max(1.0)
         };
