@@ -131,9 +131,12 @@ impl Key {
 
 use Kind::{Choice, Float, Floats, Int, Point, Text};
 
-const FINITE: &str = "must be a finite number";
-const POSITIVE: &str = "must be > 0";
-const VEC2: &str = "components must be finite numbers";
+/// The rule of a finite number, as the validator prints it.
+pub(super) const FINITE: &str = "must be a finite number";
+/// The rule of a positive number, as the validator prints it.
+pub(super) const POSITIVE: &str = "must be > 0";
+/// The rule of a point, as the validator prints it.
+pub(super) const VEC2: &str = "components must be finite numbers";
 const IN_PERIOD: &str = "must satisfy 0 < width < period";
 const SEED: &str = "must be an integer in 0..=9223372036854775807 (a TOML integer ≥ 0)";
 const LIMIT: &str = "must be > 0; wheel limits need all of actuators.wheel_radius, actuators.track and actuators.wheel_limit";
@@ -370,6 +373,33 @@ pub fn reference_markdown() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The validator refuses a value against each key's rule with the
+    /// table's message: 0 for every key whose rule is [`POSITIVE`], NaN for
+    /// every key whose rule is [`FINITE`] (the table drives the test).
+    #[test]
+    fn the_validator_refuses_with_the_tables_rule() {
+        let mut checked = 0;
+        for k in KEYS {
+            let bad = match k.rule {
+                POSITIVE => "0",
+                FINITE => "nan",
+                _ => continue,
+            };
+            let mut sets: Vec<String> = k.needs.iter().map(|s| s.to_string()).collect();
+            sets.push(format!("{}={bad}", k.name));
+            let err = Scenario::from_toml_str(PAPER_TOML, "paper", &sets)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains(&format!("invalid {} = ", k.name)) && err.ends_with(k.rule),
+                "{}: {err}",
+                k.name
+            );
+            checked += 1;
+        }
+        assert!(checked >= 20, "only {checked} keys checked");
+    }
 
     /// The delay's rule names the validator's bound.
     #[test]

@@ -3,6 +3,7 @@
 use glam::DVec2;
 use serde::Deserialize;
 
+use super::keys::{FINITE, POSITIVE, VEC2};
 use super::{Scenario, ScenarioError};
 use crate::sim::{
     Actuators, Approx, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference,
@@ -173,7 +174,7 @@ impl Check<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(key, Short(v), "must be a finite number"))
+            Err(self.fail(key, Short(v), FINITE))
         }
     }
 
@@ -182,7 +183,7 @@ impl Check<'_> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, Short(v), "must be > 0"))
+            Err(self.fail(key, Short(v), POSITIVE))
         }
     }
 
@@ -194,7 +195,7 @@ impl Check<'_> {
     fn vec2(&self, key: &str, v: [f64; 2]) -> Result<DVec2, ScenarioError> {
         for c in v {
             if !c.is_finite() {
-                return Err(self.fail(key, format!("{v:?}"), "components must be finite numbers"));
+                return Err(self.fail(key, format!("{v:?}"), VEC2));
             }
         }
         Ok(DVec2::new(v[0], v[1]))
