@@ -3,7 +3,7 @@
 use glam::DVec2;
 use serde::Deserialize;
 
-use super::keys::{FINITE, POSITIVE, VEC2};
+use super::keys::{FINITE, KEYS, POSITIVE, VEC2};
 use super::{Scenario, ScenarioError};
 use crate::sim::{
     Actuators, Approx, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference,
@@ -210,22 +210,59 @@ impl Check<'_> {
         })
     }
 
-    /// Rejects keys given for a kind they do not apply to.
+    /// Rejects keys given for a kind they do not apply to: of the keys
+    /// `given` (each with whether it is), the first, in the table's order,
+    /// whose entry in [`KEYS`] does not list `kind`.
     fn unused(
         &self,
         section: &str,
         kind: &str,
         given: &[(&str, bool)],
     ) -> Result<(), ScenarioError> {
-        match given.iter().find(|(_, present)| *present) {
-            Some((key, _)) => Err(ScenarioError::Invalid {
+        let present = |field: &str| given.iter().any(|(key, p)| *key == field && *p);
+        let refused = KEYS.iter().find(|k| {
+            k.section() == section
+                && k.only.is_some_and(|only| !only.contains(&kind))
+                && present(k.field())
+        });
+        match refused {
+            Some(key) => Err(ScenarioError::Invalid {
                 origin: self.origin.to_string(),
-                key: format!("{section}.{key}"),
+                key: key.name.to_string(),
                 value: "(given)".to_string(),
                 rule: format!("does not apply to {section} kind `{kind}`"),
             }),
             None => Ok(()),
         }
+    }
+}
+
+impl FileReference {
+    /// Each optional key of the section, and whether it is given.
+    fn given(&self) -> [(&'static str, bool); 8] {
+        [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("rate", self.rate.is_some()),
+            ("phase", self.phase.is_some()),
+            ("start", self.start.is_some()),
+            ("velocity", self.velocity.is_some()),
+            ("half_width", self.half_width.is_some()),
+            ("height", self.height.is_some()),
+        ]
+    }
+}
+
+impl FileSchedule {
+    /// Each optional key of the section, and whether it is given.
+    fn given(&self) -> [(&'static str, bool); 5] {
+        [
+            ("width", self.width.is_some()),
+            ("widths", self.widths.is_some()),
+            ("width_min", self.width_min.is_some()),
+            ("width_max", self.width_max.is_some()),
+            ("seed", self.seed.is_some()),
+        ]
     }
 }
 
@@ -247,35 +284,14 @@ impl FileScenario {
 
         // Reference.
         let f = &self.reference;
+        let given = f.given();
         let reference = match f.kind.as_str() {
             "paper" => {
-                c.unused(
-                    "reference",
-                    "paper",
-                    &[
-                        ("center", f.center.is_some()),
-                        ("radius", f.radius.is_some()),
-                        ("rate", f.rate.is_some()),
-                        ("phase", f.phase.is_some()),
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "paper", &given)?;
                 Reference::PaperCircle
             }
             "circle" => {
-                c.unused(
-                    "reference",
-                    "circle",
-                    &[
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "circle", &given)?;
                 Reference::Circle {
                     center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
                     radius: c.positive(
@@ -287,18 +303,7 @@ impl FileScenario {
                 }
             }
             "line" => {
-                c.unused(
-                    "reference",
-                    "line",
-                    &[
-                        ("center", f.center.is_some()),
-                        ("radius", f.radius.is_some()),
-                        ("rate", f.rate.is_some()),
-                        ("phase", f.phase.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "line", &given)?;
                 Reference::Line {
                     start: c.vec2("reference.start", f.start.unwrap_or([0.0, 0.0]))?,
                     velocity: c.vec2(
@@ -308,15 +313,7 @@ impl FileScenario {
                 }
             }
             "figure-eight" => {
-                c.unused(
-                    "reference",
-                    "figure-eight",
-                    &[
-                        ("radius", f.radius.is_some()),
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "figure-eight", &given)?;
                 Reference::FigureEight {
                     center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
                     half_width: c.positive(
@@ -406,18 +403,10 @@ impl FileScenario {
                 ))
             }
         };
+        let given = s.given();
         let schedule = match s.kind.as_deref().unwrap_or("periodic") {
             "periodic" => {
-                c.unused(
-                    "schedule",
-                    "periodic",
-                    &[
-                        ("widths", s.widths.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "periodic", &given)?;
                 Schedule::Periodic {
                     period,
                     width: in_period(
@@ -427,16 +416,7 @@ impl FileScenario {
                 }
             }
             "list" => {
-                c.unused(
-                    "schedule",
-                    "list",
-                    &[
-                        ("width", s.width.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "list", &given)?;
                 let widths = c.required("schedule.widths", s.widths.clone(), "list")?;
                 if widths.is_empty() {
                     return Err(c.fail("schedule.widths", "[]", "must list at least one width"));
@@ -457,11 +437,7 @@ impl FileScenario {
                 Schedule::List { period, widths }
             }
             "random" => {
-                c.unused(
-                    "schedule",
-                    "random",
-                    &[("width", s.width.is_some()), ("widths", s.widths.is_some())],
-                )?;
+                c.unused("schedule", "random", &given)?;
                 let min = in_period(
                     "schedule.width_min",
                     c.required("schedule.width_min", s.width_min, "random")?,
@@ -485,17 +461,7 @@ impl FileScenario {
                 }
             }
             "impulsive" => {
-                c.unused(
-                    "schedule",
-                    "impulsive",
-                    &[
-                        ("width", s.width.is_some()),
-                        ("widths", s.widths.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "impulsive", &given)?;
                 Schedule::Impulsive { period }
             }
             other => {
