@@ -156,18 +156,7 @@ impl Scenario {
     /// scenario has no such value (an absent optional section).
     fn get<'py>(&self, py: Python<'py>, key: &str) -> PyResult<Bound<'py, PyAny>> {
         let Some(dotted) = scenario::resolve_key(key) else {
-            return Err(scenario_error(
-                py,
-                format!(
-                    "unknown key `{key}`; use one of {} or a dotted key such as {}",
-                    scenario::ALIASES
-                        .iter()
-                        .map(|(a, _)| *a)
-                        .collect::<Vec<_>>()
-                        .join(" "),
-                    scenario::known_keys().join(" ")
-                ),
-            ));
+            return Err(scenario_error(py, scenario::keys::unknown_key(key)));
         };
         let table = self.table();
         let value = match dotted.split_once('.') {
@@ -929,7 +918,8 @@ pub fn run_montecarlo(
         base_seed: seed,
         threads,
     };
-    montecarlo::check(&sc.problem, &sc.options, &config).map_err(|e| scenario_error(py, chain(&e)))?;
+    montecarlo::check(&sc.problem, &sc.options, &config)
+        .map_err(|e| scenario_error(py, chain(&e)))?;
     let token = Arc::new(Progress::new());
     let tracked = Tracked {
         progress: token.clone(),

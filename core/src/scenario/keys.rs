@@ -281,6 +281,17 @@ pub fn keys_of_kind(section: &str, kind: &str) -> Option<Vec<&'static str>> {
     )
 }
 
+/// The message for a key that is neither a short name nor a dotted key:
+/// it lists both (`--set`, and the Python binding's `set` and `get`).
+pub fn unknown_key(key: &str) -> String {
+    let aliases: Vec<&str> = ALIASES.iter().map(|(a, _)| *a).collect();
+    format!(
+        "unknown key `{key}`; use one of {} or a dotted key such as {}",
+        aliases.join(" "),
+        KNOWN_KEYS.join(" ")
+    )
+}
+
 /// The entry of a dotted key.
 pub fn lookup(name: &str) -> Option<&'static Key> {
     KEYS.iter().find(|k| k.name == name)

@@ -558,12 +558,7 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
             .map_or(key, |(_, full)| *full)
     };
     if !KNOWN_KEYS.contains(&dotted) {
-        let aliases: Vec<&str> = ALIASES.iter().map(|(a, _)| *a).collect();
-        return Err(bad(format!(
-            "unknown key `{key}`; use one of {} or a dotted key such as {}",
-            aliases.join(" "),
-            KNOWN_KEYS.join(" ")
-        )));
+        return Err(bad(keys::unknown_key(key)));
     }
     if value.is_empty() {
         return Err(bad(format!("no value given for `{key}`")));
