@@ -723,6 +723,22 @@ pub fn decay_envelope(problem: &Problem, v0: f64, times: &[f64]) -> Vec<[f64; 2]
 mod tests {
     use super::*;
 
+    /// The app's repair leaves alone every scenario the validator accepts:
+    /// for each key of the table, the paper's example with the key's
+    /// example value (and what it needs) comes out of `sanitize` unchanged.
+    #[test]
+    fn the_repair_keeps_every_keys_valid_example() {
+        use crate::scenario::{keys::KEYS, Scenario, PAPER_TOML};
+        for k in KEYS {
+            let mut sets: Vec<String> = k.needs.iter().map(|s| s.to_string()).collect();
+            sets.push(format!("{}={}", k.name, k.example));
+            let s = Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap();
+            let mut repaired = s.problem.clone();
+            sanitize(&mut repaired);
+            assert_eq!(repaired, s.problem, "{}={}", k.name, k.example);
+        }
+    }
+
     #[test]
     fn skip_zero_follows_the_drag() {
         assert_eq!(skip_zero(0.02, 0.005, 0.01), -0.01);
