@@ -476,7 +476,10 @@ pub fn skip_zero(old: f64, new: f64, min_abs: f64) -> f64 {
     }
 }
 
-fn positive(x: &mut f64, min: f64) {
+/// The app's repair of a lower bound: a value that is not finite or is
+/// below `min` becomes `min` (one definition for the model, the robot
+/// settings and the trigger).
+pub(super) fn positive(x: &mut f64, min: f64) {
     if !x.is_finite() || *x < min {
         *x = min;
     }

@@ -10,6 +10,7 @@
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
+use super::model::positive;
 use crate::montecarlo::{self, Bands, Config, MonteCarlo, Progress, Summary};
 use crate::scenario::{Scenario, MAX_DELAY_PERIODS};
 use crate::sim::{simulate, Actuators, Digital, Problem, Run, SimOptions, Trigger, Wheels};
@@ -80,16 +81,8 @@ pub fn is_real(problem: &Problem) -> bool {
     problem.actuators.is_some() || problem.disturbance.is_some() || problem.digital.is_some()
 }
 
-fn positive(x: &mut f64, min: f64) {
-    if !x.is_finite() || *x < min {
-        *x = min;
-    }
-}
-
 fn non_negative(x: &mut f64) {
-    if !x.is_finite() || *x < 0.0 {
-        *x = 0.0;
-    }
+    positive(x, 0.0);
 }
 
 /// Repairs the real-robot settings into ones the scenario rules accept:

@@ -16,6 +16,7 @@
 //! The comparison runs every variant on a digital controller; the paper's
 //! law on one is what the selector calls *sampled*.
 
+use super::model::positive as finite_at_least;
 use crate::compare::Builtin;
 use crate::sim::{ControllerKind, Digital, InsideLaw, Problem, Schedule, Trigger};
 
@@ -216,12 +217,6 @@ impl Variant {
                 }
             }
         }
-    }
-}
-
-fn finite_at_least(x: &mut f64, min: f64) {
-    if !x.is_finite() || *x < min {
-        *x = min;
     }
 }
 
