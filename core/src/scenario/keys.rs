@@ -623,6 +623,43 @@ mod tests {
         }
     }
 
+    /// Each default the table states is the validator's: a scenario without
+    /// the key equals one with `key = default` (keys whose default is not a
+    /// value, such as `(required)`, `none` or `|d|`, are left out).
+    #[test]
+    fn the_tables_defaults_are_the_validators() {
+        let mut checked = 0;
+        for k in KEYS {
+            if k.default.starts_with('(') || k.default == "none" || k.default == "|d|" {
+                continue;
+            }
+            let needs: Vec<String> = k.needs.iter().map(|s| s.to_string()).collect();
+            let mut table: toml::Table = toml::from_str(&paper(&needs).to_toml()).unwrap();
+            match k.name.split_once('.') {
+                // (An optional section is given, empty, in both.)
+                Some((section, field)) => {
+                    let t = table
+                        .entry(section.to_string())
+                        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+                    if let Some(t) = t.as_table_mut() {
+                        t.remove(field);
+                    }
+                }
+                None => {
+                    table.remove(k.name);
+                }
+            }
+            let text = table.to_string();
+            let without = Scenario::from_toml_str(&text, "without", &[]).unwrap();
+            let with =
+                Scenario::from_toml_str(&text, "with", &[format!("{}={}", k.name, k.default)])
+                    .unwrap_or_else(|e| panic!("{}={}: {e}", k.name, k.default));
+            assert_eq!(without, with, "{} = {}", k.name, k.default);
+            checked += 1;
+        }
+        assert!(checked >= 35, "only {checked} defaults checked");
+    }
+
     /// The fields of one section of the schema (top level: `None`), as
     /// serde lists them when it refuses an unknown one.
     fn schema_fields(section: Option<&str>) -> Vec<String> {
