@@ -64,7 +64,7 @@ pub struct Key {
     /// applies to; `None`: every kind.
     pub only: Option<&'static [&'static str]>,
     /// A value the rule accepts, other than the default, as `--set` reads
-    /// it (with [`Key::needs`] applied first to the paper's example).
+    /// it (with the key's `needs` applied first to the paper's example).
     pub example: &'static str,
     /// The `--set` overrides the paper's example needs before the key
     /// applies (a kind of its section, the keys that go with it).

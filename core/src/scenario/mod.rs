@@ -14,8 +14,9 @@
 //!                #   trigger = "periodic" | "event", trigger_sigma, trigger_epsilon, min_interval
 //! ```
 //!
-//! Every value is validated with a message that names the key, the value
-//! and the rule. `--set KEY=VALUE` overrides are applied to the parsed
+//! Every key, with its short name, unit, default and rule, is one entry of
+//! [`keys::KEYS`] (what `intertrack keys` prints). Every value is validated
+//! with a message that names the key, the value and the rule. `--set KEY=VALUE` overrides are applied to the parsed
 //! document before validation, so they obey exactly the same rules.
 
 pub mod keys;
