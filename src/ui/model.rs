@@ -476,7 +476,10 @@ pub fn skip_zero(old: f64, new: f64, min_abs: f64) -> f64 {
     }
 }
 
-fn positive(x: &mut f64, min: f64) {
+/// The app's repair of a lower bound: a value that is not finite or is
+/// below `min` becomes `min` (one definition for the model, the robot
+/// settings and the trigger).
+pub(super) fn positive(x: &mut f64, min: f64) {
     if !x.is_finite() || *x < min {
         *x = min;
     }
@@ -722,6 +725,22 @@ pub fn decay_envelope(problem: &Problem, v0: f64, times: &[f64]) -> Vec<[f64; 2]
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The app's repair leaves alone every scenario the validator accepts:
+    /// for each key of the table, the paper's example with the key's
+    /// example value (and what it needs) comes out of `sanitize` unchanged.
+    #[test]
+    fn the_repair_keeps_every_keys_valid_example() {
+        use crate::scenario::{keys::KEYS, Scenario, PAPER_TOML};
+        for k in KEYS {
+            let mut sets: Vec<String> = k.needs.iter().map(|s| s.to_string()).collect();
+            sets.push(format!("{}={}", k.name, k.example));
+            let s = Scenario::from_toml_str(PAPER_TOML, "paper", &sets).unwrap();
+            let mut repaired = s.problem.clone();
+            sanitize(&mut repaired);
+            assert_eq!(repaired, s.problem, "{}={}", k.name, k.example);
+        }
+    }
 
     #[test]
     fn skip_zero_follows_the_drag() {

@@ -10,8 +10,9 @@
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
+use super::model::positive;
 use crate::montecarlo::{self, Bands, Config, MonteCarlo, Progress, Summary};
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, MAX_DELAY_PERIODS};
 use crate::sim::{simulate, Actuators, Digital, Problem, Run, SimOptions, Trigger, Wheels};
 
 /// Runs the band starts with when noise is switched on.
@@ -80,16 +81,8 @@ pub fn is_real(problem: &Problem) -> bool {
     problem.actuators.is_some() || problem.disturbance.is_some() || problem.digital.is_some()
 }
 
-fn positive(x: &mut f64, min: f64) {
-    if !x.is_finite() || *x < min {
-        *x = min;
-    }
-}
-
 fn non_negative(x: &mut f64) {
-    if !x.is_finite() || *x < 0.0 {
-        *x = 0.0;
-    }
+    positive(x, 0.0);
 }
 
 /// Repairs the real-robot settings into ones the scenario rules accept:
@@ -119,7 +112,7 @@ pub fn sanitize_robot(problem: &mut Problem) {
         let unsampled = d.sample_period == 0.0 && matches!(d.trigger, Trigger::Event { .. });
         if !unsampled {
             positive(&mut d.sample_period, LIMIT_MIN);
-            d.delay = d.delay.min(100.0 * d.sample_period);
+            d.delay = d.delay.min(MAX_DELAY_PERIODS * d.sample_period);
         }
         non_negative(&mut d.noise_position);
         non_negative(&mut d.noise_heading);
@@ -424,7 +417,7 @@ mod tests {
         );
         let d = p.digital.unwrap();
         assert_eq!(d.sample_period, LIMIT_MIN);
-        assert_eq!(d.delay, 100.0 * LIMIT_MIN);
+        assert_eq!(d.delay, MAX_DELAY_PERIODS * LIMIT_MIN);
         assert_eq!(d.noise_position, 0.0);
         // The repaired problem passes the scenario's own validation.
         let s = Scenario {

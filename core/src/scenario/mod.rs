@@ -14,17 +14,21 @@
 //!                #   trigger = "periodic" | "event", trigger_sigma, trigger_epsilon, min_interval
 //! ```
 //!
-//! Every value is validated with a message that names the key, the value
-//! and the rule. `--set KEY=VALUE` overrides are applied to the parsed
+//! Every key, with its short name, unit, default and rule, is one entry of
+//! [`keys::KEYS`] (what `intertrack keys` prints). Every value is validated
+//! with a message that names the key, the value and the rule. `--set KEY=VALUE` overrides are applied to the parsed
 //! document before validation, so they obey exactly the same rules.
 
+pub mod keys;
 pub mod limits;
 mod schema;
 
 use std::path::{Path, PathBuf};
 
-use schema::{keys_of_kind, FileScenario, KNOWN_KEYS};
-pub use schema::{seed_rule, ALIASES, MAX_SEED, MIN_ATOL};
+pub use keys::ALIASES;
+use keys::{keys_of_kind, KNOWN_KEYS};
+use schema::FileScenario;
+pub use schema::{seed_rule, MAX_DELAY_PERIODS, MAX_SEED, MIN_ATOL};
 
 use crate::sim::{Problem, SimOptions};
 
@@ -555,12 +559,7 @@ fn apply_set(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
             .map_or(key, |(_, full)| *full)
     };
     if !KNOWN_KEYS.contains(&dotted) {
-        let aliases: Vec<&str> = ALIASES.iter().map(|(a, _)| *a).collect();
-        return Err(bad(format!(
-            "unknown key `{key}`; use one of {} or a dotted key such as {}",
-            aliases.join(" "),
-            KNOWN_KEYS.join(" ")
-        )));
+        return Err(bad(keys::unknown_key(key)));
     }
     if value.is_empty() {
         return Err(bad(format!("no value given for `{key}`")));

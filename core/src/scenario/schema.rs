@@ -3,118 +3,12 @@
 use glam::DVec2;
 use serde::Deserialize;
 
+use super::keys::{FINITE, KEYS, POSITIVE, VEC2};
 use super::{Scenario, ScenarioError};
 use crate::sim::{
     Actuators, Approx, Controller, ControllerKind, Digital, Disturbance, Pose, Problem, Reference,
     Robot, Saturation, Schedule, Short, SimOptions, SwitchingSet, Trigger, Wheels,
 };
-
-/// Every key a scenario file may contain, dotted.
-pub const KNOWN_KEYS: &[&str] = &[
-    "name",
-    "description",
-    "robot.d",
-    "robot.x0",
-    "robot.y0",
-    "robot.theta0",
-    "robot.width",
-    "reference.kind",
-    "reference.center",
-    "reference.radius",
-    "reference.rate",
-    "reference.phase",
-    "reference.start",
-    "reference.velocity",
-    "reference.half_width",
-    "reference.height",
-    "controller.kind",
-    "controller.k1",
-    "controller.k2",
-    "controller.rho",
-    "controller.set",
-    "controller.inside",
-    "schedule.kind",
-    "schedule.period",
-    "schedule.width",
-    "schedule.widths",
-    "schedule.width_min",
-    "schedule.width_max",
-    "schedule.seed",
-    "simulation.t_end",
-    "simulation.sample_dt",
-    "simulation.rtol",
-    "simulation.atol",
-    "simulation.settle_tol",
-    "simulation.h_max",
-    "simulation.max_steps",
-    "actuators.v_limit",
-    "actuators.omega_limit",
-    "actuators.wheel_radius",
-    "actuators.track",
-    "actuators.wheel_limit",
-    "actuators.saturation",
-    "actuators.v_gain",
-    "actuators.omega_gain",
-    "disturbance.vx",
-    "disturbance.vy",
-    "disturbance.omega",
-    "disturbance.vx_amp",
-    "disturbance.vy_amp",
-    "disturbance.frequency",
-    "digital.sample_period",
-    "digital.delay",
-    "digital.noise_position",
-    "digital.noise_heading",
-    "digital.seed",
-    "digital.trigger",
-    "digital.trigger_sigma",
-    "digital.trigger_epsilon",
-    "digital.min_interval",
-];
-
-/// Short names accepted by `--set`, and the dotted keys they stand for.
-/// `seed` is the exception: `--set` reads it as the seed of the scenario's
-/// random source, `schedule.seed` for a random schedule, `digital.seed` for
-/// a digital controller (and refuses it where there are both or neither).
-pub const ALIASES: &[(&str, &str)] = &[
-    ("k1", "controller.k1"),
-    ("k2", "controller.k2"),
-    ("rho", "controller.rho"),
-    ("set", "controller.set"),
-    ("controller", "controller.kind"),
-    ("period", "schedule.period"),
-    ("width", "schedule.width"),
-    ("schedule", "schedule.kind"),
-    ("seed", "schedule.seed"),
-    ("d", "robot.d"),
-    ("x0", "robot.x0"),
-    ("y0", "robot.y0"),
-    ("theta0", "robot.theta0"),
-    ("reference", "reference.kind"),
-    ("t_end", "simulation.t_end"),
-    ("sample_dt", "simulation.sample_dt"),
-    ("v_limit", "actuators.v_limit"),
-    ("omega_limit", "actuators.omega_limit"),
-    ("wheel_limit", "actuators.wheel_limit"),
-    ("sample_period", "digital.sample_period"),
-    ("delay", "digital.delay"),
-];
-
-/// The keys each kind of a section accepts besides `kind`; used to drop
-/// inapplicable keys when `--set` changes the kind.
-pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]> {
-    Some(match (section, kind) {
-        ("reference", "paper") => &[],
-        ("reference", "circle") => &["center", "radius", "rate", "phase"],
-        ("reference", "line") => &["start", "velocity"],
-        ("reference", "figure-eight") => &["center", "half_width", "height", "rate", "phase"],
-        ("schedule", "periodic") => &["period", "width"],
-        ("schedule", "list") => &["period", "widths"],
-        ("schedule", "random") => &["period", "width_min", "width_max", "seed"],
-        ("schedule", "impulsive") => &["period"],
-        _ => return None,
-    })
-}
 
 /// The smallest `simulation.atol` accepted: the step-size control compares
 /// each step's error estimate with atol + rtol·|y|, and for a component of
@@ -122,6 +16,10 @@ pub fn keys_of_kind(section: &str, kind: &str) -> Option<&'static [&'static str]
 /// stay below it; with rtol ≥ 1e-14 (its own lower bound) this keeps every
 /// step acceptable.
 pub const MIN_ATOL: f64 = 1e-15;
+
+/// The longest `digital.delay`, in sample periods: τ ≤ 100·Ts (the
+/// validator's rule and the app's repair).
+pub const MAX_DELAY_PERIODS: f64 = 100.0;
 
 /// The largest seed (`schedule.seed`, `digital.seed`, `montecarlo --seed`
 /// plus its runs): the largest TOML integer, 2⁶³ − 1, so that every seed
@@ -276,7 +174,7 @@ impl Check<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.fail(key, Short(v), "must be a finite number"))
+            Err(self.fail(key, Short(v), FINITE))
         }
     }
 
@@ -285,7 +183,7 @@ impl Check<'_> {
         if v > 0.0 {
             Ok(v)
         } else {
-            Err(self.fail(key, Short(v), "must be > 0"))
+            Err(self.fail(key, Short(v), POSITIVE))
         }
     }
 
@@ -297,7 +195,7 @@ impl Check<'_> {
     fn vec2(&self, key: &str, v: [f64; 2]) -> Result<DVec2, ScenarioError> {
         for c in v {
             if !c.is_finite() {
-                return Err(self.fail(key, format!("{v:?}"), "components must be finite numbers"));
+                return Err(self.fail(key, format!("{v:?}"), VEC2));
             }
         }
         Ok(DVec2::new(v[0], v[1]))
@@ -312,22 +210,59 @@ impl Check<'_> {
         })
     }
 
-    /// Rejects keys given for a kind they do not apply to.
+    /// Rejects keys given for a kind they do not apply to: of the keys
+    /// `given` (each with whether it is), the first, in the table's order,
+    /// whose entry in [`KEYS`] does not list `kind`.
     fn unused(
         &self,
         section: &str,
         kind: &str,
         given: &[(&str, bool)],
     ) -> Result<(), ScenarioError> {
-        match given.iter().find(|(_, present)| *present) {
-            Some((key, _)) => Err(ScenarioError::Invalid {
+        let present = |field: &str| given.iter().any(|(key, p)| *key == field && *p);
+        let refused = KEYS.iter().find(|k| {
+            k.section() == section
+                && k.only.is_some_and(|only| !only.contains(&kind))
+                && present(k.field())
+        });
+        match refused {
+            Some(key) => Err(ScenarioError::Invalid {
                 origin: self.origin.to_string(),
-                key: format!("{section}.{key}"),
+                key: key.name.to_string(),
                 value: "(given)".to_string(),
                 rule: format!("does not apply to {section} kind `{kind}`"),
             }),
             None => Ok(()),
         }
+    }
+}
+
+impl FileReference {
+    /// Each optional key of the section, and whether it is given.
+    fn given(&self) -> [(&'static str, bool); 8] {
+        [
+            ("center", self.center.is_some()),
+            ("radius", self.radius.is_some()),
+            ("rate", self.rate.is_some()),
+            ("phase", self.phase.is_some()),
+            ("start", self.start.is_some()),
+            ("velocity", self.velocity.is_some()),
+            ("half_width", self.half_width.is_some()),
+            ("height", self.height.is_some()),
+        ]
+    }
+}
+
+impl FileSchedule {
+    /// Each optional key of the section, and whether it is given.
+    fn given(&self) -> [(&'static str, bool); 5] {
+        [
+            ("width", self.width.is_some()),
+            ("widths", self.widths.is_some()),
+            ("width_min", self.width_min.is_some()),
+            ("width_max", self.width_max.is_some()),
+            ("seed", self.seed.is_some()),
+        ]
     }
 }
 
@@ -349,35 +284,14 @@ impl FileScenario {
 
         // Reference.
         let f = &self.reference;
+        let given = f.given();
         let reference = match f.kind.as_str() {
             "paper" => {
-                c.unused(
-                    "reference",
-                    "paper",
-                    &[
-                        ("center", f.center.is_some()),
-                        ("radius", f.radius.is_some()),
-                        ("rate", f.rate.is_some()),
-                        ("phase", f.phase.is_some()),
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "paper", &given)?;
                 Reference::PaperCircle
             }
             "circle" => {
-                c.unused(
-                    "reference",
-                    "circle",
-                    &[
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "circle", &given)?;
                 Reference::Circle {
                     center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
                     radius: c.positive(
@@ -389,18 +303,7 @@ impl FileScenario {
                 }
             }
             "line" => {
-                c.unused(
-                    "reference",
-                    "line",
-                    &[
-                        ("center", f.center.is_some()),
-                        ("radius", f.radius.is_some()),
-                        ("rate", f.rate.is_some()),
-                        ("phase", f.phase.is_some()),
-                        ("half_width", f.half_width.is_some()),
-                        ("height", f.height.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "line", &given)?;
                 Reference::Line {
                     start: c.vec2("reference.start", f.start.unwrap_or([0.0, 0.0]))?,
                     velocity: c.vec2(
@@ -410,15 +313,7 @@ impl FileScenario {
                 }
             }
             "figure-eight" => {
-                c.unused(
-                    "reference",
-                    "figure-eight",
-                    &[
-                        ("radius", f.radius.is_some()),
-                        ("start", f.start.is_some()),
-                        ("velocity", f.velocity.is_some()),
-                    ],
-                )?;
+                c.unused("reference", "figure-eight", &given)?;
                 Reference::FigureEight {
                     center: c.vec2("reference.center", f.center.unwrap_or([0.0, 0.0]))?,
                     half_width: c.positive(
@@ -508,18 +403,10 @@ impl FileScenario {
                 ))
             }
         };
+        let given = s.given();
         let schedule = match s.kind.as_deref().unwrap_or("periodic") {
             "periodic" => {
-                c.unused(
-                    "schedule",
-                    "periodic",
-                    &[
-                        ("widths", s.widths.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "periodic", &given)?;
                 Schedule::Periodic {
                     period,
                     width: in_period(
@@ -529,16 +416,7 @@ impl FileScenario {
                 }
             }
             "list" => {
-                c.unused(
-                    "schedule",
-                    "list",
-                    &[
-                        ("width", s.width.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "list", &given)?;
                 let widths = c.required("schedule.widths", s.widths.clone(), "list")?;
                 if widths.is_empty() {
                     return Err(c.fail("schedule.widths", "[]", "must list at least one width"));
@@ -559,11 +437,7 @@ impl FileScenario {
                 Schedule::List { period, widths }
             }
             "random" => {
-                c.unused(
-                    "schedule",
-                    "random",
-                    &[("width", s.width.is_some()), ("widths", s.widths.is_some())],
-                )?;
+                c.unused("schedule", "random", &given)?;
                 let min = in_period(
                     "schedule.width_min",
                     c.required("schedule.width_min", s.width_min, "random")?,
@@ -587,17 +461,7 @@ impl FileScenario {
                 }
             }
             "impulsive" => {
-                c.unused(
-                    "schedule",
-                    "impulsive",
-                    &[
-                        ("width", s.width.is_some()),
-                        ("widths", s.widths.is_some()),
-                        ("width_min", s.width_min.is_some()),
-                        ("width_max", s.width_max.is_some()),
-                        ("seed", s.seed.is_some()),
-                    ],
-                )?;
+                c.unused("schedule", "impulsive", &given)?;
                 Schedule::Impulsive { period }
             }
             other => {
@@ -864,13 +728,13 @@ impl FileDigital {
         if delay < 0.0 {
             return Err(c.fail("digital.delay", Short(delay), "must be ≥ 0 (s)"));
         }
-        if ts > 0.0 && delay > 100.0 * ts {
+        if ts > 0.0 && delay > MAX_DELAY_PERIODS * ts {
             return Err(c.fail(
                 "digital.delay",
                 Short(delay),
                 format!(
-                    "must be ≤ 100·digital.sample_period (= {})",
-                    Short(100.0 * ts)
+                    "must be ≤ {MAX_DELAY_PERIODS}·digital.sample_period (= {})",
+                    Short(MAX_DELAY_PERIODS * ts)
                 ),
             ));
         }
