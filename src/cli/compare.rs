@@ -88,13 +88,16 @@ fn compare_failure(e: CompareError) -> Failure {
     }
 }
 
+/// (label, why) of a variant left out.
+type LeftOut = (String, String);
+
 /// The variants that can be made on `base`, and (label, why) for those
 /// that cannot; an error when none can (the first one's).
 fn makeable(
     base: &Template,
     variants: Vec<Variant>,
     time: Time,
-) -> Result<(Vec<Variant>, Vec<(String, String)>), Failure> {
+) -> Result<(Vec<Variant>, Vec<LeftOut>), Failure> {
     let (mut kept, mut left_out, mut first) = (Vec::new(), Vec::new(), None);
     for v in variants {
         match Plan::new(base, vec![v.clone()], Vec::new(), time) {
