@@ -20,7 +20,9 @@ pub(super) struct MonteCarloArgs {
     pub(super) scenario: ScenarioArgs,
     /// Number of runs N ≥ 1; run i uses the noise seed S + i. The exact
     /// percentiles keep |ẽ| of every run at every sample, N × (8 × samples
-    /// plus 24) bytes: at most 2 GiB (133 949 runs of 2 001 samples); more
+    /// plus 24) bytes, up to 512 MiB (33 487 runs of 2 001 samples); a
+    /// larger study streams (memory independent of N, the runs run twice).
+    /// More than 10¹¹ steps (N × (samples + control periods + t_end/h_max))
     /// is refused before any run.
     #[arg(long, value_name = "N")]
     pub(super) runs: usize,
@@ -97,12 +99,13 @@ pub(super) fn run_montecarlo(args: &MonteCarloArgs) -> Result<(), Failure> {
 
     let started = Instant::now();
     let progress = Progress::new();
+    let budget = montecarlo::MEMORY_BUDGET;
     let result = with_progress_bar(
         &progress,
-        config.runs,
+        montecarlo::simulations(&scenario.options, &config, budget),
         args.quiet,
         ("Monte Carlo", "runs"),
-        || montecarlo::run(problem, &scenario.options, &config, &progress),
+        || montecarlo::run_with_budget(problem, &scenario.options, &config, &progress, budget),
     )?;
     let mc = match result {
         Ok(Some(mc)) => mc,
@@ -150,9 +153,16 @@ fn summary_text(mc: &MonteCarlo, elapsed: f64) -> String {
         s.finished,
         s.entered,
         s.settled,
-        s.failures.len(),
+        s.failed,
         p(s.first_entry, " s"),
         p(s.settling_time, " s"),
         p(s.saturated_fraction, ""),
-    )
+    ) + &mc.streamed.map_or_else(String::new, |st| {
+        format!(
+            "  bands by {} passes over the runs (runs × samples too large to hold: {}; kept at most {})\n",
+            st.passes,
+            montecarlo::human_bytes(st.in_memory_bytes),
+            montecarlo::human_bytes(st.retained_bytes),
+        )
+    })
 }

@@ -265,12 +265,13 @@ fn without_noise_every_run_is_the_single_run_and_a_note_says_so() {
     }
 }
 
-/// A study whose exact percentiles would keep more than the bound is
-/// refused before any run, with the estimate (before: 100 000 000 runs
-/// grew to 5 GB in a minute, or aborted with "memory allocation of
-/// 11200000000 bytes failed" and a backtrace).
+/// A study that would take unreasonably long is refused before any run,
+/// with the time estimate (before: 100 000 000 runs grew to 5 GB in a
+/// minute, or aborted with "memory allocation of 11200000000 bytes failed"
+/// and a backtrace; then they were refused for their memory, which a
+/// streamed study no longer needs).
 #[test]
-fn a_study_too_large_to_keep_is_refused_up_front_with_the_estimate() {
+fn a_study_too_long_to_run_is_refused_up_front_with_the_estimate() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("mc.csv");
     let started = std::time::Instant::now();
@@ -278,11 +279,11 @@ fn a_study_too_large_to_keep_is_refused_up_front_with_the_estimate() {
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(started.elapsed().as_secs() < 20, "not refused up front");
+    // The preset: Ts = 0.033 s (607 periods in 20 s), h_max = 0.05 s.
     for says in [
         "--runs 100000000",
-        "2001 samples",
-        "100000000 × (2001 × 8 + 24) bytes ≈ 1.5 TiB",
-        "more than the 2.0 GiB allowed",
+        "100000000 runs × 3008 steps (2001 samples + 607 control periods + 400 integration steps at h_max) = 3.01e11 steps ≈ 10 h of CPU",
+        "more than the 1e11 steps allowed",
     ] {
         assert!(err.contains(says), "`{err}` does not say `{says}`");
     }

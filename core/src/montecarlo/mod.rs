@@ -14,16 +14,23 @@
 //! order statistics, numpy's default rule), its maximum, and the fraction of
 //! runs in the set. No I/O here: [`table`] formats the results (the CLI writes them).
 //!
-//! Memory: each run's trace is folded into the study ([`Study`]) as the run
-//! ends, and dropped. An
-//! exact percentile needs every value, so the study keeps one f64 per
-//! finished run and sample (sample-major, so each band sorts in place) and
-//! the three summary times of each finished run; the in-set fraction is a
-//! count per sample. That is [`estimate_bytes`]; a study over
-//! [`MAX_STUDY_BYTES`] is refused before any run ([`check`]), and the
-//! memory is reserved up front, so a failed allocation is an error, not an
-//! abort. Failures keep their message each (O(failed runs)).
+//! Memory: each run's trace is folded in as the run ends, and dropped. The
+//! simple way to an exact percentile keeps every value: one f64 per finished
+//! run and sample (sample-major, so each band sorts in place) and the three
+//! summary times of each finished run ([`Study`]); that is
+//! [`estimate_bytes`], taken when it is at most the budget
+//! ([`MEMORY_BUDGET`] unless [`run_with_budget`] is given another), with the
+//! memory reserved up front (a failed allocation is an error, not an
+//! abort). Above the budget the bands and the summary's percentiles are
+//! computed by exact selection over repeated passes ([`stream`]: run i is a
+//! pure function of its seed, so it can be run again): memory independent
+//! of the number of runs, about twice the time, the same bits. Either way
+//! the in-set fraction is a count per sample, and the failures list keeps
+//! the first [`MAX_LISTED_FAILURES`] (by index) and a count. Work that
+//! would take unreasonably long ([`MAX_WORK`]) is refused before any run
+//! ([`check`]).
 
+pub mod stream;
 pub mod table;
 
 use std::sync::{Mutex, PoisonError};
@@ -51,16 +58,27 @@ pub enum MonteCarloError {
         /// The number of runs.
         runs: usize,
     },
-    /// The bands would keep more than [`MAX_STUDY_BYTES`].
-    #[error("--runs {runs}: the bands keep |ẽ| of every run at each of its {samples} samples: {runs} × ({samples} × 8 + {PER_RUN_BYTES}) bytes ≈ {}, more than the {} allowed; use fewer runs, a larger --sample-dt or a shorter t_end", human_bytes(*.bytes), human_bytes(MAX_STUDY_BYTES))]
-    TooLarge {
+    /// The study would take unreasonably long: more than [`MAX_WORK`]
+    /// steps ([`estimate_work`]).
+    #[error("--runs {runs}: {runs} runs × {per_run} steps ({samples} samples + {periods} control periods + {integration} integration steps at h_max) = {work:.2e} steps ≈ {} of CPU at about {STEP_NANOS} ns a step (twice that when the bands must stream), more than the {MAX_WORK:.0e} steps allowed; use fewer runs, a larger --sample-dt or a shorter t_end", human_seconds(*.work * STEP_NANOS as f64 * 1e-9))]
+    TooLong {
         /// N.
         runs: usize,
         /// Output samples per run.
         samples: u64,
-        /// [`estimate_bytes`].
-        bytes: u64,
+        /// Control periods per run.
+        periods: u64,
+        /// t_end / h_max.
+        integration: u64,
+        /// Steps per run: the sum of the three.
+        per_run: u64,
+        /// runs × per_run.
+        work: f64,
     },
+    /// A repeated run did not give what it gave before (the streaming
+    /// passes need each run to be a pure function of its seed).
+    #[error("a run gave another result when it was repeated: the bands cannot be streamed")]
+    NotRepeatable,
     /// The memory for the bands could not be reserved.
     #[error("cannot reserve {} for the bands of {runs} runs × {samples} samples: {reason}", human_bytes(*.bytes))]
     OutOfMemory {
@@ -88,9 +106,55 @@ pub enum MonteCarloError {
     },
 }
 
-/// Most bytes a study may keep ([`estimate_bytes`]): 2 GiB, e.g. 134 000
-/// runs of 2 001 samples (20 s at 0.01 s).
-pub const MAX_STUDY_BYTES: u64 = 2 << 30;
+/// Most bytes the in-memory study may keep ([`estimate_bytes`]) before the
+/// bands are streamed instead: 512 MiB, e.g. 33 487 runs of 2 001 samples
+/// (20 s at 0.01 s).
+pub const MEMORY_BUDGET: u64 = 512 << 20;
+
+/// Most steps ([`estimate_work`]) a study may take: 10¹¹, about 3.5 h of
+/// one core's time at [`STEP_NANOS`] (e.g. 33 million runs of the GRITSbot
+/// preset, 20 s).
+pub const MAX_WORK: f64 = 1e11;
+
+/// About the CPU time of one step (ns), measured on the GRITSbot preset
+/// with noise (≈ 0.35 ms a run of 3 008 steps); only for the message.
+pub const STEP_NANOS: u64 = 120;
+
+/// Failures listed in the summary (those of lowest index); the rest are
+/// only counted ([`Summary::failed`]).
+pub const MAX_LISTED_FAILURES: usize = 1000;
+
+/// The percentiles taken: 5th, 50th and 95th.
+pub const QUANTILES: [f64; 3] = [0.05, 0.5, 0.95];
+
+/// Steps of one run: (samples, control periods, t_end / h_max), each
+/// rounded up; the study's work is runs × their sum.
+pub fn estimate_work(problem: &Problem, opts: &SimOptions) -> (u64, u64, u64) {
+    let periods = problem.digital.map_or(0.0, |d| {
+        if d.sample_period > 0.0 {
+            (opts.t_end / d.sample_period).ceil()
+        } else {
+            0.0
+        }
+    });
+    let integration = if opts.h_max > 0.0 {
+        (opts.t_end / opts.h_max).ceil()
+    } else {
+        0.0
+    };
+    (opts.sample_count(), periods as u64, integration as u64)
+}
+
+/// `seconds` as `N s`, `N min` or `N h`.
+fn human_seconds(seconds: f64) -> String {
+    if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 7200.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else {
+        format!("{:.0} h", seconds / 3600.0)
+    }
+}
 
 /// Bytes kept per finished run besides its samples: its first-entry time,
 /// settling time and saturated fraction (for the summary's percentiles).
@@ -114,7 +178,7 @@ pub fn estimate_bytes(opts: &SimOptions, runs: usize) -> u64 {
 
 /// `bytes` in the largest binary unit that keeps it ≥ 1 (`1.5 TiB`,
 /// `2.0 GiB`).
-fn human_bytes(bytes: u64) -> String {
+pub fn human_bytes(bytes: u64) -> String {
     const UNITS: [&str; 6] = ["bytes", "KiB", "MiB", "GiB", "TiB", "PiB"];
     let mut v = bytes as f64;
     let mut unit = 0;
@@ -270,8 +334,22 @@ pub struct Summary {
     pub settling_time: Option<Percentiles>,
     /// Percentiles of the saturated fraction over the finished runs.
     pub saturated_fraction: Option<Percentiles>,
-    /// The runs that failed, in index order.
+    /// How many runs failed.
+    pub failed: usize,
+    /// The runs that failed, in index order: the first
+    /// [`MAX_LISTED_FAILURES`] of them.
     pub failures: Vec<Failure>,
+}
+
+/// How a study too large to hold was computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Streamed {
+    /// Passes over the runs (besides the pilot's [`stream::PILOT_RUNS`]).
+    pub passes: usize,
+    /// What the in-memory study would have kept ([`estimate_bytes`]).
+    pub in_memory_bytes: u64,
+    /// Most bytes the study kept at once (besides the runs in flight).
+    pub retained_bytes: u64,
 }
 
 /// The result of a study.
@@ -281,6 +359,8 @@ pub struct MonteCarlo {
     pub bands: Bands,
     /// The summary.
     pub summary: Summary,
+    /// `Some` when the study was streamed (over the memory budget).
+    pub streamed: Option<Streamed>,
 }
 
 pub use crate::jobs::Progress;
@@ -302,12 +382,24 @@ pub use crate::jobs::Progress;
 pub fn percentile(sorted: &[f64], q: f64) -> f64 {
     let n = sorted.len();
     debug_assert!(n > 0);
-    let virtual_index = (n - 1) as f64 * q;
+    let (lo, hi, gamma) = linear_rank(n, q);
+    interpolate(sorted[lo], sorted[hi], gamma)
+}
+
+/// The two order statistics (0-based ranks among `n` ≥ 1 values) that the
+/// `q`-quantile lies between by numpy's linear rule, and the weight γ of
+/// the upper one ([`percentile`]).
+pub fn linear_rank(n: usize, q: f64) -> (usize, usize, f64) {
+    let virtual_index = (n.max(1) - 1) as f64 * q;
     let lo = virtual_index.floor();
     let gamma = virtual_index - lo;
-    let lo = (lo as usize).min(n - 1);
-    let hi = (lo + 1).min(n - 1);
-    let (a, b) = (sorted[lo], sorted[hi]);
+    let lo = (lo as usize).min(n.max(1) - 1);
+    let hi = (lo + 1).min(n.max(1) - 1);
+    (lo, hi, gamma)
+}
+
+/// numpy's `_lerp` of the order statistics `a` ≤ `b` at weight `gamma`.
+pub fn interpolate(a: f64, b: f64, gamma: f64) -> f64 {
     let diff = b - a;
     if gamma >= 0.5 {
         b - diff * (1.0 - gamma)
@@ -317,7 +409,7 @@ pub fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 /// Checks the study's input before any run: N ≥ 1, a digital controller,
-/// S + N − 1 representable, at most [`MAX_STUDY_BYTES`] kept.
+/// S + N − 1 representable, at most [`MAX_WORK`] steps.
 pub fn check(problem: &Problem, opts: &SimOptions, config: &Config) -> Result<(), MonteCarloError> {
     if config.runs == 0 {
         return Err(MonteCarloError::NoRuns);
@@ -335,12 +427,17 @@ pub fn check(problem: &Problem, opts: &SimOptions, config: &Config) -> Result<()
             runs: config.runs,
         });
     }
-    let bytes = estimate_bytes(opts, config.runs);
-    if bytes > MAX_STUDY_BYTES {
-        return Err(MonteCarloError::TooLarge {
+    let (samples, periods, integration) = estimate_work(problem, opts);
+    let per_run = samples.saturating_add(periods).saturating_add(integration);
+    let work = per_run as f64 * config.runs as f64;
+    if work > MAX_WORK {
+        return Err(MonteCarloError::TooLong {
             runs: config.runs,
-            samples: opts.sample_count(),
-            bytes,
+            samples,
+            periods,
+            integration,
+            per_run,
+            work,
         });
     }
     Ok(())
@@ -372,21 +469,68 @@ pub fn run_one(problem: &Problem, opts: &SimOptions, seed: u64) -> RunResult {
     RunResult { seed, outcome }
 }
 
-/// Runs the study on `config.threads` workers (never more than the runs or
-/// the cores) and reduces it to bands and a summary: each run's trace is
-/// folded into one [`Study`] as soon as the run ends and dropped, so only
-/// one trace per worker is held besides what the study keeps. The study is
-/// the same whatever the order the runs end in. Returns `Ok(None)` when
-/// `progress` was cancelled.
+/// Whether a study of `config.runs` runs is streamed under `budget` bytes
+/// (its [`estimate_bytes`] is over the budget).
+pub fn streams(opts: &SimOptions, config: &Config, budget: u64) -> bool {
+    estimate_bytes(opts, config.runs) > budget
+}
+
+/// Simulations the study of `config` runs under `budget`, for a progress
+/// bar: N in memory; the pilot and two passes when streamed (a further
+/// pass, rarely needed, goes past it).
+pub fn simulations(opts: &SimOptions, config: &Config, budget: u64) -> usize {
+    if streams(opts, config, budget) {
+        config
+            .runs
+            .min(stream::PILOT_RUNS)
+            .saturating_add(config.runs.saturating_mul(2))
+    } else {
+        config.runs
+    }
+}
+
+/// [`run_with_budget`] with the default [`MEMORY_BUDGET`].
 pub fn run(
     problem: &Problem,
     opts: &SimOptions,
     config: &Config,
     progress: &Progress,
 ) -> Result<Option<MonteCarlo>, MonteCarloError> {
+    run_with_budget(problem, opts, config, progress, MEMORY_BUDGET)
+}
+
+/// Runs the study on `config.threads` workers (never more than the runs or
+/// the cores) and reduces it to bands and a summary. Each run's trace is
+/// folded in as soon as the run ends and dropped, so only one trace per
+/// worker is held besides what the study keeps: every value when that is
+/// at most `budget` bytes ([`Study`]), else O(samples) by repeated passes
+/// ([`stream`]; the same results, bit for bit). The study is the same
+/// whatever the order the runs end in. Returns `Ok(None)` when `progress`
+/// was cancelled.
+pub fn run_with_budget(
+    problem: &Problem,
+    opts: &SimOptions,
+    config: &Config,
+    progress: &Progress,
+    budget: u64,
+) -> Result<Option<MonteCarlo>, MonteCarloError> {
     check(problem, opts, config)?;
     let workers = crate::jobs::workers(config.threads, config.runs);
     let pool = crate::jobs::pool(workers).map_err(MonteCarloError::Threads)?;
+    if streams(opts, config, budget) {
+        let stride = opts.sample_count().min(usize::MAX as u64) as usize;
+        return stream::study(
+            &pool,
+            config.runs,
+            stride,
+            opts.sample_dt,
+            config.base_seed,
+            estimate_bytes(opts, config.runs),
+            progress,
+            stream::Plan::for_columns(stride + 3),
+            |i| run_one(problem, opts, config.base_seed + i as u64),
+        );
+    }
     let study = Mutex::new(Study::new(opts, config)?);
     pool.install(|| {
         (0..config.runs)
@@ -434,6 +578,7 @@ pub struct Study {
     settlings: Vec<f64>,
     saturated: Vec<f64>,
     failures: Vec<Failure>,
+    failed: usize,
 }
 
 /// Columns gathered at once when the bands are taken: the values of one run
@@ -479,6 +624,7 @@ impl Study {
             settlings,
             saturated,
             failures: Vec::new(),
+            failed: 0,
         })
     }
 
@@ -488,11 +634,16 @@ impl Study {
         let t = match r.outcome {
             Ok(t) => t,
             Err(reason) => {
+                self.failed += 1;
                 self.failures.push(Failure {
                     run,
                     seed: r.seed,
                     reason,
                 });
+                if self.failures.len() >= 2 * MAX_LISTED_FAILURES {
+                    self.failures.sort_by_key(|f| f.run);
+                    self.failures.truncate(MAX_LISTED_FAILURES);
+                }
                 return;
             }
         };
@@ -514,6 +665,7 @@ impl Study {
     /// The bands and the summary (an error when every run failed).
     pub fn finish(mut self) -> Result<MonteCarlo, MonteCarloError> {
         self.failures.sort_by_key(|f| f.run);
+        self.failures.truncate(MAX_LISTED_FAILURES);
         if self.finished == 0 {
             let first = self.failures.first();
             return Err(MonteCarloError::AllFailed {
@@ -554,9 +706,14 @@ impl Study {
             first_entry: Percentiles::of(self.entries),
             settling_time: Percentiles::of(self.settlings),
             saturated_fraction: Percentiles::of(self.saturated),
+            failed: self.failed,
             failures: self.failures,
         };
-        Ok(MonteCarlo { bands, summary })
+        Ok(MonteCarlo {
+            bands,
+            summary,
+            streamed: None,
+        })
     }
 }
 
@@ -698,20 +855,201 @@ mod tests {
             check(&q, &o, &big),
             Err(MonteCarloError::SeedOverflow { .. })
         ));
-        // 2001 samples: 16 032 bytes a run; 2 GiB holds 133 949 runs.
-        let most = (MAX_STUDY_BYTES / estimate_bytes(&o, 1)) as usize;
-        assert_eq!(most, 133_949);
+        // 20 s: 2001 samples + 2000 periods of 0.01 s + 400 steps of h_max
+        // = 4401 steps a run; 10¹¹ steps allow 22 722 108 runs.
+        assert_eq!(estimate_work(&q, &o), (2001, 2000, 400));
+        let most = (MAX_WORK / 4401.0) as usize;
+        assert_eq!(most, 22_722_108);
         assert_eq!(check(&q, &o, &Config { runs: most, ..c }), Ok(()));
-        assert!(matches!(
-            check(
-                &q,
-                &o,
-                &Config {
-                    runs: most + 1,
-                    ..c
-                }
+        let e = check(
+            &q,
+            &o,
+            &Config {
+                runs: most + 1,
+                ..c
+            },
+        );
+        assert!(
+            matches!(
+                e,
+                Err(MonteCarloError::TooLong {
+                    samples: 2001,
+                    per_run: 4401,
+                    ..
+                })
             ),
-            Err(MonteCarloError::TooLarge { samples: 2001, .. })
-        ));
+            "{e:?}"
+        );
+    }
+
+    /// Fake run `i` of a study with ties: three samples (one the same in
+    /// every run, one with few distinct values, one spread), failures every
+    /// 7th run, entries and settlings only for some runs.
+    fn tied(seed: u64, i: usize) -> RunResult {
+        let x = ((i as u64).wrapping_mul(2_654_435_761) % 10_007) as f64;
+        if i % 7 == 5 {
+            return fake(seed, None);
+        }
+        let mut r = fake(
+            seed,
+            Some(&[0.25, (x % 3.0) * 0.125, x * 1e-3 + 1e-9 * x.sin()]),
+        );
+        if let Ok(t) = &mut r.outcome {
+            t.settling_time = (i % 3 == 0).then_some(x * 0.01);
+            t.first_entry = (i % 4 != 1).then_some((x % 17.0) * 0.5);
+        }
+        r
+    }
+
+    /// The in-memory study and the streamed one (under `plan`, on
+    /// `threads` workers) of `runs` runs of `f`.
+    fn both(
+        runs: usize,
+        threads: usize,
+        plan: stream::Plan,
+        f: impl Fn(u64, usize) -> RunResult + Sync,
+    ) -> (MonteCarlo, MonteCarlo) {
+        let opts = SimOptions {
+            t_end: 0.02,
+            ..SimOptions::default()
+        };
+        let config = Config {
+            runs,
+            base_seed: 3,
+            threads,
+        };
+        let mut study = Study::new(&opts, &config).unwrap();
+        for i in 0..runs {
+            study.add(i, f(3 + i as u64, i));
+        }
+        let memory = study.finish().unwrap();
+        let pool = crate::jobs::pool(threads).unwrap();
+        let streamed = stream::study(
+            &pool,
+            runs,
+            3,
+            opts.sample_dt,
+            3,
+            estimate_bytes(&opts, runs),
+            &Progress::new(),
+            plan,
+            |i| f(3 + i as u64, i),
+        )
+        .unwrap()
+        .unwrap();
+        (memory, streamed)
+    }
+
+    fn assert_same_bits(a: &MonteCarlo, b: &MonteCarlo) {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (x, y) in [
+            (&a.bands.t, &b.bands.t),
+            (&a.bands.p5, &b.bands.p5),
+            (&a.bands.p50, &b.bands.p50),
+            (&a.bands.p95, &b.bands.p95),
+            (&a.bands.max, &b.bands.max),
+            (&a.bands.inside_fraction, &b.bands.inside_fraction),
+        ] {
+            assert_eq!(bits(x), bits(y));
+        }
+        assert_eq!(a.summary, b.summary);
+        assert_eq!(
+            table::summary_json(a).to_string(),
+            table::summary_json(b).to_string()
+        );
+    }
+
+    #[test]
+    fn the_streamed_study_gives_the_in_memory_bits_with_ties_on_any_thread_count() {
+        // The default plan (two passes), and 4 bins of at most 4 values:
+        // many refining passes through the tied bins.
+        for plan in [
+            stream::Plan::for_columns(6),
+            stream::Plan { bins: 4, cap: 4 },
+        ] {
+            for threads in [1, 2] {
+                let (memory, streamed) = both(3000, threads, plan, tied);
+                assert_same_bits(&memory, &streamed);
+                let passes = streamed.streamed.unwrap().passes;
+                assert!(passes >= 2, "{passes}");
+                if plan.bins == 4 {
+                    assert!(passes > 3, "{passes}: the small plan refines");
+                }
+            }
+        }
+        // Few runs (all in the pilot), one run, and every run equal (no
+        // noise: one pass, every rank a single key).
+        for runs in [1, 2, 9, 300] {
+            let (memory, streamed) = both(runs, 2, stream::Plan { bins: 4, cap: 4 }, tied);
+            assert_same_bits(&memory, &streamed);
+        }
+        let same = |seed, _| fake(seed, Some(&[0.5, 0.25, 3.0]));
+        let (memory, streamed) = both(500, 2, stream::Plan { bins: 4, cap: 4 }, same);
+        assert_same_bits(&memory, &streamed);
+        assert_eq!(streamed.streamed.unwrap().passes, 1);
+        assert_eq!(streamed.bands.p50, vec![0.5, 0.25, 3.0]);
+    }
+
+    #[test]
+    fn the_failures_list_keeps_the_first_thousand_and_counts_the_rest() {
+        let f = |seed, i: usize| fake(seed, (i % 3 == 0).then_some(&[1.0, i as f64, 2.0][..]));
+        let (memory, streamed) = both(4000, 2, stream::Plan::for_columns(6), f);
+        assert_same_bits(&memory, &streamed);
+        let s = &memory.summary;
+        assert_eq!(s.failed, 2666);
+        assert_eq!(s.failures.len(), MAX_LISTED_FAILURES);
+        assert_eq!(s.failures[0].run, 1);
+        assert_eq!(s.failures[999].run, 1499);
+        assert_eq!(table::summary_json(&memory)["failures_not_listed"], 1666);
+    }
+
+    #[test]
+    fn the_streamed_study_keeps_a_bound_independent_of_the_runs() {
+        let plan = stream::Plan::for_columns(6);
+        let spread = |seed: u64, i: usize| {
+            let x = (seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11) as f64 / (1u64 << 53) as f64;
+            fake(seed, Some(&[x, x * x, (i % 11) as f64 + x]))
+        };
+        let mut kept = Vec::new();
+        for runs in [1_000, 30_000] {
+            let (memory, streamed) = both(runs, 2, plan, spread);
+            assert_same_bits(&memory, &streamed);
+            let st = streamed.streamed.unwrap();
+            kept.push(st.retained_bytes);
+            // The windows' bound, and room for the failures list and the
+            // per-column bookkeeping: nothing grows with the runs.
+            assert!(
+                st.retained_bytes <= plan.bound_bytes(6) + 64 * 1024,
+                "{runs} runs kept {} bytes",
+                st.retained_bytes
+            );
+        }
+        // 30 × the runs; the in-memory study would keep 30 × the bytes.
+        assert!(kept[1] <= plan.bound_bytes(6) + 64 * 1024);
+    }
+
+    #[test]
+    fn a_cancelled_streamed_study_returns_none() {
+        let opts = SimOptions::default();
+        let progress = Progress::new();
+        let pool = crate::jobs::pool(1).unwrap();
+        let r = stream::study(
+            &pool,
+            5000,
+            3,
+            opts.sample_dt,
+            0,
+            0,
+            &progress,
+            stream::Plan::for_columns(6),
+            |i| {
+                if i == 1000 {
+                    progress.cancel();
+                }
+                tied(i as u64, i)
+            },
+        );
+        assert_eq!(r, Ok(None));
+        assert!(progress.done() < 2000, "{}", progress.done());
     }
 }

@@ -40,10 +40,11 @@ fn percentiles_json(p: Option<Percentiles>) -> serde_json::Value {
     )
 }
 
-/// The summary as JSON.
+/// The summary as JSON (`failures_not_listed` only when the failures list
+/// was cut at [`MAX_LISTED_FAILURES`](super::MAX_LISTED_FAILURES)).
 pub fn summary_json(mc: &MonteCarlo) -> serde_json::Value {
     let s = &mc.summary;
-    serde_json::json!({
+    let mut json = serde_json::json!({
         "runs": s.runs,
         "base_seed": s.base_seed,
         "finished": s.finished,
@@ -57,5 +58,10 @@ pub fn summary_json(mc: &MonteCarlo) -> serde_json::Value {
             "seed": f.seed,
             "reason": f.reason,
         })).collect::<Vec<_>>(),
-    })
+    });
+    let not_listed = s.failed.saturating_sub(s.failures.len());
+    if let (true, Some(map)) = (not_listed > 0, json.as_object_mut()) {
+        map.insert("failures_not_listed".into(), not_listed.into());
+    }
+    json
 }

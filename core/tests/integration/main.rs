@@ -16,6 +16,7 @@ mod fuzz_corpus;
 mod impulsive;
 mod inside_law;
 mod limits;
+mod montecarlo;
 mod properties;
 // The independent reference integrator; not every test uses every item.
 #[allow(dead_code)]
