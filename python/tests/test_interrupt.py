@@ -25,7 +25,7 @@ SCRIPT = textwrap.dedent(
             result = it.sweep(sc, "period=0.02:0.5:64", "duty=0.1:0.9:64")
         else:
             # 20 000 runs of 200 s (about 10 s of work), sampled each second:
-            # 32 MB of bands, well under the study's 2 GiB bound.
+            # 32 MB of bands, well under the 512 MiB the study keeps in memory.
             sc = it.Scenario.shipped("gritsbot").set(
                 {"digital.noise_position": 0.005, "t_end": 200, "sample_dt": 1.0}
             )

@@ -485,6 +485,7 @@ pub(super) fn study<F: Fn(usize) -> RunResult + Sync>(
             }
         })
         .collect();
+    drop(pilot);
     let state = Mutex::new(Pass {
         first: true,
         stride,
