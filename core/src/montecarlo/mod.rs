@@ -983,6 +983,18 @@ mod tests {
             let (memory, streamed) = both(runs, 2, stream::Plan { bins: 4, cap: 4 }, tied);
             assert_same_bits(&memory, &streamed);
         }
+        // Settling only after the pilot: that column's first pass bins the
+        // whole key range, and further passes narrow it.
+        let late = |seed, i: usize| {
+            let mut r = tied(seed, i);
+            if let Ok(t) = &mut r.outcome {
+                t.settling_time = (i >= 2 * stream::PILOT_RUNS).then_some(i as f64 * 0.001);
+            }
+            r
+        };
+        let (memory, streamed) = both(1500, 2, stream::Plan::for_columns(6), late);
+        assert_same_bits(&memory, &streamed);
+        assert!(memory.summary.settling_time.is_some());
         let same = |seed, _| fake(seed, Some(&[0.5, 0.25, 3.0]));
         let (memory, streamed) = both(500, 2, stream::Plan { bins: 4, cap: 4 }, same);
         assert_same_bits(&memory, &streamed);
