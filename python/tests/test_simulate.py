@@ -106,30 +106,30 @@ def test_a_run_that_fails_raises_simulation_error():
     assert isinstance(e.value, RuntimeError) and isinstance(e.value, it.IntertrackError)
 
 
-def test_two_threads_simulate_at_once_in_under_1_6_times_one():
-    # About 0.15 s of integration (200 001 samples) per run.
-    sc = it.Scenario.shipped("sliding").set(t_end=2000)
+def test_simulate_releases_the_gil_for_the_whole_run():
+    # A long run (about 0.7 s of integration) in a thread, while this thread
+    # keeps running Python: with the GIL held across the call, this loop
+    # would stall for the whole run. Not a speed test: the longest stall is
+    # compared with the run's own duration, whatever the machine's load.
+    sc = it.Scenario.shipped("sliding").set(t_end=10000)
+    it.simulate(sc.set(t_end=10))  # warm up
+    span = {}
 
     def one():
+        span["start"] = time.perf_counter()
         it.simulate(sc)
+        span["end"] = time.perf_counter()
 
-    def timed(fn):
-        start = time.perf_counter()
-        fn()
-        return time.perf_counter() - start
-
-    def two():
-        threads = [threading.Thread(target=one) for _ in range(2)]
-        for t in threads:
-            t.start()
-        for t in threads:
-            t.join()
-
-    one()  # warm up
-    # Best of five of each, interleaved: other processes may share the cores.
-    singles, doubles = [], []
-    for _ in range(5):
-        singles.append(timed(one))
-        doubles.append(timed(two))
-    single, double = min(singles), min(doubles)
-    assert double < 1.6 * single, (single, double)
+    worker = threading.Thread(target=one)
+    worker.start()
+    stamps = []
+    while worker.is_alive():
+        stamps.append(time.perf_counter())
+    worker.join()
+    inside = [t for t in stamps if span["start"] <= t <= span["end"]]
+    run = span["end"] - span["start"]
+    assert len(inside) > 100, (len(inside), run)
+    gaps = [b - a for a, b in zip(inside, inside[1:])]
+    gaps.append(inside[0] - span["start"])
+    gaps.append(span["end"] - inside[-1])
+    assert max(gaps) < 0.5 * run, (max(gaps), run)
