@@ -127,3 +127,83 @@ fn a_pipelined_frame_directory_is_byte_identical_to_serial_frames() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 20, item 7: a `render` sequence must cost the same per frame
+/// whatever the frame index (linear time in the frame count). The trails of
+/// frame k hold k samples, so a frame that drew every past segment would
+/// make the sequence quadratic. What each frame draws is bounded instead:
+/// closed LOD chunks are simplified at the view's scale, and only the raw
+/// samples of the open chunk (at most one chunk per trail) are drawn as
+/// they are, so the segments of frame k repeat those of the frame at the
+/// same place in an earlier chunk (a saw tooth, not a ramp). Counted with
+/// the renderer's own tally of the segments a prepared frame submits, for
+/// the default `--view both` with a fixed camera, as `render` sets it up.
+#[test]
+fn the_segments_a_sequence_draws_per_frame_do_not_grow_with_the_frame_index() {
+    use intertrack::headless::scene_input;
+    use intertrack::scenario::Scenario;
+    use intertrack::sim::simulate;
+
+    // One frame every `step` samples; `per_chunk` frames span one LOD chunk
+    // (1024 raw samples), so frames k and k + per_chunk have the same number
+    // of raw samples in their open chunk.
+    let (step, per_chunk, frames) = (8, 128, 4 * 128);
+    let t_end = (step * frames) as f64 * 0.01;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("assets/scenarios/sliding.toml");
+    let sets = [format!("t_end={t_end}"), "sample_dt=0.01".to_string()];
+    let scenario = Scenario::load(&path, &sets).expect("scenario");
+    let run = simulate(&scenario.problem, &scenario.options).expect("simulates");
+    let scene = scene_input(&scenario, &run);
+    let first = FrameState::fit(&scene, [64, 64], ViewLayout::Both, 0);
+    let finest = [
+        first.world_camera.metres_per_px,
+        first.phase_camera.metres_per_px,
+    ];
+    let mut off = match OffscreenRenderer::with_scene_at(scene, 64, 64, 1, Some(finest)) {
+        Ok(off) => off,
+        Err(e) => panic!("these tests need a GPU adapter, never skipped (CI installs one): {e}"),
+    };
+    let mut segments = Vec::with_capacity(frames);
+    let mut draws = Vec::with_capacity(frames);
+    for k in 0..frames {
+        let frame = FrameState {
+            sample: k * step,
+            ..first.clone()
+        };
+        off.render(&frame).expect("render");
+        segments.push(off.renderer.last_instances);
+        draws.push(off.renderer.draw_calls());
+    }
+    // The trails do grow: the last frame holds four chunks' worth of samples.
+    assert!(frames * step > 3 * 1024);
+    // Draw calls: the first chunk has no simplified level yet; from the
+    // second on, a trail is one level draw and one raw draw.
+    let second_chunk_draws = *draws[per_chunk..2 * per_chunk]
+        .iter()
+        .max()
+        .expect("frames");
+    for k in per_chunk..frames {
+        let same_phase = segments[k % per_chunk];
+        // Closed chunks add a few simplified segments (and N a rest marker
+        // now and then); a frame that redrew the history would add ~1000
+        // a chunk (`step` a frame).
+        assert!(
+            segments[k] <= same_phase + 64,
+            "frame {k} draws {} segments, frame {} (same place in the first chunk) {same_phase}",
+            segments[k],
+            k % per_chunk
+        );
+        assert!(
+            draws[k] <= second_chunk_draws,
+            "frame {k}: {} draw calls, at most {second_chunk_draws} in the second chunk",
+            draws[k]
+        );
+    }
+    eprintln!(
+        "segments per frame: frame 10 {}, frame {} {}, max {}",
+        segments[10],
+        10 + 3 * per_chunk,
+        segments[10 + 3 * per_chunk],
+        segments.iter().max().expect("frames")
+    );
+}
