@@ -266,7 +266,8 @@ pub(super) fn draw_lines(
                 pass.set_bind_group(1, &*group, &[]);
                 let vertices = |j: u64| ((j - base) * 6) as u32;
                 // In pieces: a CPU rasterizer keeps every vertex of a draw
-                // (lavapipe: ~60 MB for the 600k vertices of a long trail).
+                // (lavapipe: ~60 MB for the 600k vertices of a long trail)
+                // and its cost per vertex grows with their number.
                 for (from, to) in pieces(first, last) {
                     pass.draw(vertices(from)..vertices(to), 0..1);
                 }
@@ -284,7 +285,18 @@ pub(super) fn draw_lines(
 }
 
 /// Segments drawn by one draw call at most.
-const SEGMENTS_PER_DRAW: u64 = 1 << 15;
+///
+/// Small, because a CPU rasterizer's cost per draw can grow with the square
+/// of its vertex count: lavapipe (Mesa's draw module) hands a draw's
+/// primitives to the rasterizer in small batches, and after each batch
+/// resets a field of *every* vertex of the draw (`draw_reset_vertex_ids`),
+/// so a draw of v vertices costs ~v² on top of its rasterization. A
+/// `render` sequence draws each trail's open LOD chunk raw (up to 1024
+/// segments, 6144 vertices, a draw), and that loop took a quarter of its
+/// samples in `--view both` (issue 20, item 7; docs/performance.md). 128
+/// segments keep it small while the draws stay few (a frame has a few
+/// thousand segments): the same segments in the same order, the same bytes.
+const SEGMENTS_PER_DRAW: u64 = 128;
 
 /// `first..last` in consecutive pieces of at most [`SEGMENTS_PER_DRAW`]
 /// segments (the same segments in the same order: the same pixels).
@@ -307,5 +319,8 @@ mod tests {
             pieces(1, 2 * n + 3).collect::<Vec<_>>(),
             [(1, n + 1), (n + 1, 2 * n + 1), (2 * n + 1, 2 * n + 3)]
         );
+        // A raw LOD chunk (1024 segments) is more than one draw: on lavapipe
+        // a draw's cost per vertex grows with its vertex count (issue 20, 7).
+        assert!(pieces(0, 1024).count() >= 4);
     }
 }
