@@ -124,6 +124,23 @@ pub const STEP_NANOS: u64 = 120;
 /// only counted ([`Summary::failed`]).
 pub const MAX_LISTED_FAILURES: usize = 1000;
 
+/// Adds `failure` to a list that keeps the [`MAX_LISTED_FAILURES`] of
+/// lowest run index: it is cut back whenever it doubles, so it holds at most
+/// twice that many while runs end in any order; [`listed`] cuts it for good.
+pub(crate) fn note_failure(failures: &mut Vec<Failure>, failure: Failure) {
+    failures.push(failure);
+    if failures.len() >= 2 * MAX_LISTED_FAILURES {
+        listed(failures);
+    }
+}
+
+/// The failures of lowest run index, at most [`MAX_LISTED_FAILURES`], in
+/// run order.
+pub(crate) fn listed(failures: &mut Vec<Failure>) {
+    failures.sort_by_key(|f| f.run);
+    failures.truncate(MAX_LISTED_FAILURES);
+}
+
 /// The percentiles taken: 5th, 50th and 95th.
 pub const QUANTILES: [f64; 3] = [0.05, 0.5, 0.95];
 
@@ -635,15 +652,14 @@ impl Study {
             Ok(t) => t,
             Err(reason) => {
                 self.failed += 1;
-                self.failures.push(Failure {
-                    run,
-                    seed: r.seed,
-                    reason,
-                });
-                if self.failures.len() >= 2 * MAX_LISTED_FAILURES {
-                    self.failures.sort_by_key(|f| f.run);
-                    self.failures.truncate(MAX_LISTED_FAILURES);
-                }
+                note_failure(
+                    &mut self.failures,
+                    Failure {
+                        run,
+                        seed: r.seed,
+                        reason,
+                    },
+                );
                 return;
             }
         };
@@ -664,8 +680,7 @@ impl Study {
 
     /// The bands and the summary (an error when every run failed).
     pub fn finish(mut self) -> Result<MonteCarlo, MonteCarloError> {
-        self.failures.sort_by_key(|f| f.run);
-        self.failures.truncate(MAX_LISTED_FAILURES);
+        listed(&mut self.failures);
         if self.finished == 0 {
             let first = self.failures.first();
             return Err(MonteCarloError::AllFailed {

@@ -30,7 +30,7 @@ use rayon::prelude::*;
 
 use super::{
     interpolate, linear_rank, Bands, Failure, MonteCarlo, MonteCarloError, Percentiles, Progress,
-    RunResult, Streamed, Summary, MAX_LISTED_FAILURES, QUANTILES,
+    RunResult, Streamed, Summary, QUANTILES,
 };
 
 /// Runs whose ranges seed the first pass's bins.
@@ -326,7 +326,7 @@ struct Pass {
     /// Pass 1 only: fewest samples of a finished run.
     samples: Option<usize>,
     /// Pass 1 only: the failures of lowest index (at most
-    /// [`MAX_LISTED_FAILURES`] once sorted) and their count.
+    /// [`MAX_LISTED_FAILURES`](super::MAX_LISTED_FAILURES) once sorted) and their count.
     failures: Vec<Failure>,
     failed: usize,
 }
@@ -338,15 +338,14 @@ impl Pass {
             Err(reason) => {
                 if self.first {
                     self.failed += 1;
-                    self.failures.push(Failure {
-                        run,
-                        seed: r.seed,
-                        reason,
-                    });
-                    if self.failures.len() >= 2 * MAX_LISTED_FAILURES {
-                        self.failures.sort_by_key(|f| f.run);
-                        self.failures.truncate(MAX_LISTED_FAILURES);
-                    }
+                    super::note_failure(
+                        &mut self.failures,
+                        Failure {
+                            run,
+                            seed: r.seed,
+                            reason,
+                        },
+                    );
                 }
                 return;
             }
@@ -502,8 +501,7 @@ pub(super) fn study<F: Fn(usize) -> RunResult + Sync>(
     }
     let mut first = state.into_inner().unwrap_or_else(PoisonError::into_inner);
     let mut retained = first.bytes();
-    first.failures.sort_by_key(|f| f.run);
-    first.failures.truncate(MAX_LISTED_FAILURES);
+    super::listed(&mut first.failures);
     if first.finished == 0 {
         let f = first.failures.first();
         return Err(MonteCarloError::AllFailed {
