@@ -92,21 +92,23 @@ fn compare_failure(e: CompareError) -> Failure {
 type LeftOut = (String, String);
 
 /// The variants that can be made on `base`, and (label, why) for those
-/// that cannot; an error when none can (the first one's).
+/// that cannot; an error when none can (the first one's), or when one
+/// fails for another reason than its own scenario.
 fn makeable(
     base: &Template,
     variants: Vec<Variant>,
     time: Time,
 ) -> Result<(Vec<Variant>, Vec<LeftOut>), Failure> {
-    let (mut kept, mut left_out, mut first) = (Vec::new(), Vec::new(), None);
-    for v in variants {
-        match Plan::new(base, vec![v.clone()], Vec::new(), time) {
-            Ok(_) => kept.push(v),
-            Err(CompareError::Variant { variant, reason }) => {
+    let (kept, errors) = compare::makeable(base, variants, time);
+    let mut left_out = Vec::new();
+    let mut first = None;
+    for (_, e) in errors {
+        match e {
+            CompareError::Variant { variant, reason } => {
                 left_out.push((variant.clone(), reason.to_string()));
                 first.get_or_insert(CompareError::Variant { variant, reason });
             }
-            Err(e) => return Err(compare_failure(e)),
+            e => return Err(compare_failure(e)),
         }
     }
     match (kept.is_empty(), first) {

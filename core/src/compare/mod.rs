@@ -358,6 +358,25 @@ pub struct Row {
     pub cell: Cell,
 }
 
+/// Splits `variants` into those that can each be made on `base` (in their
+/// order) and each that cannot with its error: a law the scenario rules out
+/// (the impulsive one under actuator limits, say) can be left out of a
+/// comparison instead of failing it.
+pub fn makeable(
+    base: &Template,
+    variants: Vec<Variant>,
+    time: Time,
+) -> (Vec<Variant>, Vec<(Variant, CompareError)>) {
+    let (mut kept, mut left_out) = (Vec::new(), Vec::new());
+    for v in variants {
+        match Plan::new(base, vec![v.clone()], Vec::new(), time) {
+            Ok(_) => kept.push(v),
+            Err(e) => left_out.push((v, e)),
+        }
+    }
+    (kept, left_out)
+}
+
 /// Runs every run of `plan` on `threads` workers (0: one per core; see
 /// [`crate::jobs::workers`]) and returns one row per run in plan order. The
 /// rows do not depend on the thread count. With `progress` cancelled,

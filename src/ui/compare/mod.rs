@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use super::atlas::job::Job;
 use super::variant::Variant;
-use crate::compare::{Builtin, Plan, Time, Variant as Law};
+use crate::compare::{self, Builtin, Plan, Time, Variant as Law};
 use crate::scenario::{Scenario, Template};
 use crate::sim::{simulate, ControllerKind, InsideLaw, Metrics, Trigger};
 
@@ -216,24 +216,28 @@ impl CompareState {
                 return;
             }
         };
-        for builtin in Builtin::ALL {
-            match Plan::new(&template, vec![Law::of(builtin)], vec![], Time::Digital) {
+        let laws = Builtin::ALL.into_iter().map(Law::of).collect();
+        let (kept, left_out) = compare::makeable(&template, laws, Time::Digital);
+        for (law, e) in left_out {
+            self.unavailable
+                .push((law.builtin.name().to_string(), e.to_string()));
+        }
+        if !kept.is_empty() {
+            match Plan::new(&template, kept, vec![], Time::Digital) {
                 Ok(plan) => {
                     self.sample_period = Some(plan.sample_period());
                     for entry in plan.entries {
                         let mut scenario = entry.template.base().clone();
                         scenario.name = base.name.clone();
                         self.points.push(ComparePoint {
+                            variant: Variant::of_builtin(entry.variant.builtin),
                             label: entry.variant.label,
-                            variant: Variant::of_builtin(builtin),
                             scenario,
                             result: None,
                         });
                     }
                 }
-                Err(e) => self
-                    .unavailable
-                    .push((builtin.name().to_string(), e.to_string())),
+                Err(e) => self.message = Some(format!("error: {e}")),
             }
         }
         if self.points.is_empty() {
